@@ -1,0 +1,44 @@
+# One entry point for people and CI.  `make run` and `make test` set everything up on first use.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+PACKAGES := $(wildcard src/ship_*)
+export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
+
+.PHONY: venv run test lint format bench colcon clean
+
+venv: $(STAMP)
+
+$(STAMP): requirements.txt $(wildcard src/*/setup.py)
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps $(addprefix -e ,$(PACKAGES))
+	touch $@
+
+# The main job: the paper's compensated scenario end to end (bag, figures, summary) in runs/.
+run: $(STAMP)
+	$(PY) -m ship_plant.offline_run
+
+# Every test.  pytest's exit code 5 means no test was collected: that is a failure here.
+test: $(STAMP)
+	@$(PY) -m pytest; rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests" >&2; fi; exit $$rc
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+format: $(STAMP)
+	$(VENV)/bin/ruff format .
+	$(VENV)/bin/ruff check --fix .
+
+bench: $(STAMP)
+	$(PY) bench/bench_model.py
+
+# The ROS way: build the packages with colcon, inside the venv so it finds rclpy.
+colcon: $(STAMP)
+	cd ros2_ws && PATH=$(CURDIR)/$(VENV)/bin:$$PATH colcon build --base-paths src
+
+clean:
+	rm -rf $(VENV) ros2_ws/build ros2_ws/install ros2_ws/log

@@ -1,0 +1,21 @@
+from setuptools import find_packages, setup
+
+package_name = "ship_plant"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    package_data={package_name: ["config/*.yaml"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="ship SIL developers",
+    maintainer_email="ship-sil@example.org",
+    description="6-DOF Fossen ship dynamics and the plant node.",
+    license="Apache-2.0",
+    entry_points={"console_scripts": ["plant_node = ship_plant.plant_node:main"]},
+)
