@@ -1,0 +1,26 @@
+from setuptools import find_packages, setup
+
+package_name = "ship_bringup"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    package_data={package_name: ["scenarios/*.yaml"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="ship SIL developers",
+    maintainer_email="ship-sil@example.org",
+    description="Runner, scenarios, recorder and analysis of the ship SIL graph.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "ship-sim = ship_bringup.cli:main",
+            "recorder_node = ship_bringup.recorder_node:main",
+        ]
+    },
+)

@@ -1,0 +1,127 @@
+"""What the nodes of the graph agree on: topic names, QoS, frames, stamps, message <-> numpy.
+
+Topic names are relative, so the node namespace (default /ship, change it with
+`--ros-args -r __ns:=/other`) puts a second ship in the same graph.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from .kinematics import Array
+
+DEFAULT_NAMESPACE = "/ship"
+ODOM_TOPIC = "odom"
+CONTROL_WRENCH_TOPIC = "control/wrench"
+DISTURBANCE_WRENCH_TOPIC = "disturbance/wrench"
+WORLD_FRAME_ID = "world_ned"  # REP-103 suffix: x north, y east, z down
+BODY_FRAME_ID = "base_link_frd"  # x forward, y starboard, z down
+
+# Lockstep data: reliable and keep-all, so no step is ever dropped between the plant,
+# its clients and the recorder; volatile, so a restarted client sees only new steps.
+LOCKSTEP_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_ALL,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+
+NS_PER_S = 1_000_000_000
+
+
+def stamp_to_ns(stamp: Time) -> int:
+    return stamp.sec * NS_PER_S + stamp.nanosec
+
+
+def ns_to_stamp(t_ns: int) -> Time:
+    return Time(sec=t_ns // NS_PER_S, nanosec=t_ns % NS_PER_S)
+
+
+def state_from_odometry(msg: Odometry) -> Array:
+    """The plant's 13-state [position NED, quaternion w x y z, nu] from an Odometry message."""
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    v, w = msg.twist.twist.linear, msg.twist.twist.angular
+    return np.array([p.x, p.y, p.z, q.w, q.x, q.y, q.z, v.x, v.y, v.z, w.x, w.y, w.z])
+
+
+def fill_odometry(msg: Odometry, x: Array) -> Odometry:
+    """Write a 13-state into msg (pose in the world frame, twist in the body frame)."""
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    v, w = msg.twist.twist.linear, msg.twist.twist.angular
+    p.x, p.y, p.z = float(x[0]), float(x[1]), float(x[2])
+    q.w, q.x, q.y, q.z = float(x[3]), float(x[4]), float(x[5]), float(x[6])
+    v.x, v.y, v.z = float(x[7]), float(x[8]), float(x[9])
+    w.x, w.y, w.z = float(x[10]), float(x[11]), float(x[12])
+    return msg
+
+
+def wrench_to_array(msg: WrenchStamped) -> Array:
+    f, t = msg.wrench.force, msg.wrench.torque
+    return np.array([f.x, f.y, f.z, t.x, t.y, t.z])
+
+
+def make_wrench(tau: Array, stamp: Time, frame_id: str = BODY_FRAME_ID) -> WrenchStamped:
+    msg = WrenchStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    f, t = msg.wrench.force, msg.wrench.torque
+    f.x, f.y, f.z = float(tau[0]), float(tau[1]), float(tau[2])
+    t.x, t.y, t.z = float(tau[3]), float(tau[4]), float(tau[5])
+    return msg
+
+
+def wrench_rejection(msg: WrenchStamped, frame_id: str, max_abs: float) -> str | None:
+    """Why a wrench must not be applied, or None if it is good."""
+    if msg.header.frame_id != frame_id:
+        return f"frame_id '{msg.header.frame_id}' is not '{frame_id}'"
+    values = wrench_to_array(msg)
+    if not all(math.isfinite(v) for v in values):
+        return "non-finite component (NaN or Inf)"
+    if np.max(np.abs(values)) > max_abs:
+        return f"component beyond max_abs_wrench = {max_abs:g}"
+    return None
+
+
+def spin_until(executor, done: Callable[[], bool], timeout_s: float, poll_s: float = 0.05) -> bool:
+    """Spin until done() or timeout_s of wall time has passed; True if done() became true.
+
+    Every spin call has a timeout: executors can hang in a timeout-less spin.
+    """
+    deadline = time.monotonic() + timeout_s
+    while not done():
+        remaining = deadline - time.monotonic()
+        if remaining <= 0:
+            return False
+        executor.spin_once(timeout_sec=min(remaining, poll_s))
+    return True
+
+
+def declare(node, name: str, default, description: str, low=None, high=None, choices=None):
+    """Declare a parameter with its description and range; return its value.
+
+    A value out of range or of the wrong type raises here, at start-up, naming the
+    parameter; choices are checked the same way for string parameters.
+    """
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+
+    descriptor = ParameterDescriptor(description=description)
+    if low is not None:
+        if isinstance(default, float):
+            descriptor.floating_point_range = [FloatingPointRange(from_value=low, to_value=high)]
+        else:
+            descriptor.integer_range = [IntegerRange(from_value=low, to_value=high)]
+    if choices:
+        descriptor.additional_constraints = f"one of {', '.join(choices)}"
+    value = node.declare_parameter(name, default, descriptor).value
+    if value is None and isinstance(default, list):
+        value = []  # a YAML `[]` has no element type, so rcl leaves the parameter unset
+    if choices and value not in choices:
+        raise ValueError(f"parameter '{name}': '{value}' is not one of {', '.join(choices)}")
+    return value

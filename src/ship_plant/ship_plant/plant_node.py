@@ -1,0 +1,365 @@
+"""The plant node: the 'actual ship'.  Integrates the 6-DOF model, publishes Odometry and /clock.
+
+Lockstep (default): step k publishes odom and /clock stamped t_k, waits for every required
+input wrench stamped t_k, integrates to t_{k+1} with their sum held, and repeats.
+Real time: steps on a wall-clock timer with the latest wrenches.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+
+from .dynamics import ShipModel, make_state
+from .integration import rk4_step
+from .interface import (
+    BODY_FRAME_ID,
+    CONTROL_WRENCH_TOPIC,
+    DEFAULT_NAMESPACE,
+    DISTURBANCE_WRENCH_TOPIC,
+    LOCKSTEP_QOS,
+    NS_PER_S,
+    ODOM_TOPIC,
+    WORLD_FRAME_ID,
+    declare,
+    fill_odometry,
+    ns_to_stamp,
+    spin_until,
+    stamp_to_ns,
+    wrench_rejection,
+    wrench_to_array,
+)
+from .vessel import load_vessel
+
+INPUT_TOPICS = {"control": CONTROL_WRENCH_TOPIC, "disturbance": DISTURBANCE_WRENCH_TOPIC}
+TIMEOUT_POLICIES = ("hold", "zero", "stop")
+
+
+@dataclass
+class InputChannel:
+    """One wrench input: the latest accepted wrench and the counts for /diagnostics."""
+
+    name: str
+    topic: str
+    required: bool
+    wrench: np.ndarray
+    stamp_ns: int = -1  # stamp of the accepted wrench
+    received_wall: float = -np.inf
+    accepted: int = 0
+    missing: int = 0  # lockstep steps that timed out waiting for this input
+    stale: int = 0  # real-time steps that found the wrench older than the staleness limit
+    rejected: int = 0
+
+
+class PlantNode(Node):
+    def __init__(self) -> None:
+        super().__init__("plant", namespace=DEFAULT_NAMESPACE)
+        p = self._declare_parameters()
+        self._validate(p)
+        self.dt_ns = round(p["dt"] * NS_PER_S)
+        self.substeps = p["substeps"]
+        self.duration_ns = round(p["duration"] * NS_PER_S)
+        self.mode = p["time_mode"]
+        self.input_timeout = p["input_timeout"]
+        self.startup_timeout = p["startup_timeout"]
+        self.timeout_policy = p["timeout_policy"]
+        self.staleness_limit = p["staleness_limit"]
+        self.max_abs_wrench = p["max_abs_wrench"]
+        self.min_odom_subscribers = p["min_odom_subscribers"]
+        self.world_frame_id, self.body_frame_id = p["world_frame_id"], p["body_frame_id"]
+        direction = np.radians(p["current_direction"])
+        current = p["current_speed"] * np.array([np.cos(direction), np.sin(direction), 0.0])
+        self.model = ShipModel(
+            load_vessel(p["vessel_file"]),
+            mass_uncertainty=p["mass_uncertainty"],
+            force_uncertainty=p["force_uncertainty"],
+            current_ned=current,
+        )
+        self.x = make_state(p["initial_pose"], p["initial_velocity"])
+        self.step = 0
+        self.awaited_ns = -1  # lockstep: the stamp the plant is waiting for, -1 when not waiting
+        self.stopped_reason = ""
+
+        self.inputs = {
+            name: InputChannel(name, topic, name in p["required_inputs"], np.zeros(6))
+            for name, topic in INPUT_TOPICS.items()
+        }
+        self.required = [c for c in self.inputs.values() if c.required]
+        for channel in self.inputs.values():
+            self.create_subscription(
+                WrenchStamped, channel.topic, lambda msg, c=channel: self._on_wrench(c, msg), LOCKSTEP_QOS
+            )
+        self.odom_pub = self.create_publisher(Odometry, ODOM_TOPIC, LOCKSTEP_QOS)
+        self.clock_pub = self.create_publisher(Clock, "/clock", 10)
+        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.diag_every = max(1, round(p["diagnostics_period"] * NS_PER_S / self.dt_ns))
+        self.odom = Odometry()
+        self.odom.header.frame_id = self.world_frame_id
+        self.odom.child_frame_id = self.body_frame_id
+
+    def _declare_parameters(self) -> dict:
+        d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
+        return {
+            "vessel_file": d("vessel_file", "", "vessel parameter file; empty: the packaged catamaran"),
+            "dt": d("dt", 0.01, "integration step and publishing period, s", 1e-4, 1.0),
+            "substeps": d("substeps", 1, "RK4 sub-steps per step (wrench held over all)", 1, 1000),
+            "duration": d("duration", 0.0, "simulated time to run, s; 0 runs until shut down", 0.0, 1e7),
+            "time_mode": d("time_mode", "lockstep", "lockstep or realtime", choices=("lockstep", "realtime")),
+            "required_inputs": d(
+                "required_inputs",
+                ["control", "disturbance"],
+                "lockstep: inputs waited for each step, a subset of [control, disturbance]",
+            ),
+            "input_timeout": d(
+                "input_timeout", 2.0, "lockstep: wall time to wait for an input, s", 1e-3, 3600.0
+            ),
+            "startup_timeout": d(
+                "startup_timeout", 30.0, "wall time to wait for the graph to connect, s", 0.0, 3600.0
+            ),
+            "timeout_policy": d(
+                "timeout_policy",
+                "hold",
+                "lockstep, input missing after input_timeout: hold the last wrench, use zero, or stop",
+                choices=TIMEOUT_POLICIES,
+            ),
+            "staleness_limit": d(
+                "staleness_limit",
+                0.5,
+                "realtime: a wrench older than this (wall s) is replaced by zero",
+                1e-3,
+                60.0,
+            ),
+            "max_abs_wrench": d(
+                "max_abs_wrench", 1e8, "reject wrenches with a component beyond this, N or N m", 1.0, 1e15
+            ),
+            "min_odom_subscribers": d(
+                "min_odom_subscribers",
+                0,
+                "subscribers on odom (clients and observers) to wait for before step 0",
+                0,
+                100,
+            ),
+            "mass_uncertainty": d(
+                "mass_uncertainty", 0.0, "deltaM as a fraction of M (paper: 0.2)", -0.9, 10.0
+            ),
+            "force_uncertainty": d(
+                "force_uncertainty",
+                0.0,
+                "deltaQ as a fraction of the model forces Q (paper: 0.3)",
+                -1.0,
+                10.0,
+            ),
+            "current_speed": d("current_speed", 0.0, "water current speed over ground, m/s", 0.0, 20.0),
+            "current_direction": d(
+                "current_direction",
+                0.0,
+                "direction the current flows towards, deg from north, clockwise",
+                -360.0,
+                360.0,
+            ),
+            "initial_pose": d(
+                "initial_pose", [3.095, 9.0, 0.0, 0.0, 0.0, 0.0], "[x y z m, phi theta psi rad] in NED"
+            ),
+            "initial_velocity": d(
+                "initial_velocity", [0.0] * 6, "[u v w m/s, p q r rad/s] in the body frame"
+            ),
+            "world_frame_id": d("world_frame_id", WORLD_FRAME_ID, "frame of the pose (NED)"),
+            "body_frame_id": d("body_frame_id", BODY_FRAME_ID, "frame of twist and wrenches (FRD)"),
+            "diagnostics_period": d("diagnostics_period", 1.0, "simulated s between /diagnostics", 1e-3, 1e6),
+        }
+
+    @staticmethod
+    def _validate(p: dict) -> None:
+        """Checks a parameter descriptor cannot express."""
+        for name in ("initial_pose", "initial_velocity"):
+            if len(p[name]) != 6:
+                raise ValueError(f"parameter '{name}': needs 6 numbers, got {len(p[name])}")
+        unknown = set(p["required_inputs"]) - set(INPUT_TOPICS)
+        if unknown:
+            raise ValueError(f"parameter 'required_inputs': unknown input(s) {sorted(unknown)}")
+
+    # --- inputs ---------------------------------------------------------------------------
+    def _on_wrench(self, channel: InputChannel, msg: WrenchStamped) -> None:
+        reason = wrench_rejection(msg, self.body_frame_id, self.max_abs_wrench)
+        stamp_ns = stamp_to_ns(msg.header.stamp)
+        if reason is None and self.mode == "lockstep" and stamp_ns != self.awaited_ns:
+            reason = f"stamp {stamp_ns * 1e-9:.9f} s is not the awaited step {self.awaited_ns * 1e-9:.9f} s"
+        if reason is not None:
+            channel.rejected += 1
+            self.get_logger().warning(
+                f"rejected wrench on {self.resolve_topic_name(channel.topic)}: {reason}"
+            )
+            return
+        channel.wrench = wrench_to_array(msg)
+        channel.stamp_ns = stamp_ns
+        channel.received_wall = time.monotonic()
+        channel.accepted += 1
+
+    def _total_wrench(self) -> np.ndarray:
+        return self.inputs["control"].wrench + self.inputs["disturbance"].wrench
+
+    # --- outputs --------------------------------------------------------------------------
+    def t_ns(self) -> int:
+        return self.step * self.dt_ns
+
+    def publish_state(self) -> None:
+        stamp = ns_to_stamp(self.t_ns())
+        self.odom.header.stamp = stamp
+        self.odom_pub.publish(fill_odometry(self.odom, self.x))
+        self.clock_pub.publish(Clock(clock=stamp))
+        if self.step % self.diag_every == 0:
+            self.publish_diagnostics()
+
+    def publish_diagnostics(self) -> None:
+        status = DiagnosticStatus(
+            name=f"{self.get_fully_qualified_name()}: simulation", hardware_id="ship_plant"
+        )
+        counts = {"steps": self.step, "sim_time_s": self.t_ns() / NS_PER_S}
+        for c in self.inputs.values():
+            counts |= {f"{c.name}_accepted": c.accepted, f"{c.name}_missing": c.missing}
+            counts |= {f"{c.name}_stale": c.stale, f"{c.name}_rejected": c.rejected}
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in counts.items()]
+        problems = sum(c.missing + c.stale + c.rejected for c in self.inputs.values())
+        status.level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK
+        status.message = f"{problems} missing, stale or rejected inputs" if problems else "ok"
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = ns_to_stamp(self.t_ns())
+        self.diag_pub.publish(msg)
+
+    def integrate(self) -> None:
+        self.x = rk4_step(
+            self.model.state_derivative, self.x, self._total_wrench(), self.dt_ns / NS_PER_S, self.substeps
+        )
+        self.step += 1
+
+    def finished(self) -> bool:
+        return self.duration_ns > 0 and self.t_ns() >= self.duration_ns
+
+    # --- lockstep -------------------------------------------------------------------------
+    def wait_for_graph(self, executor) -> bool:
+        """Wait until each required input has a publisher whose node also subscribes odom.
+
+        Matching by node: a client that publishes a wrench must also hear the odom it
+        answers.  min_odom_subscribers adds observers (a recorder) to wait for.
+        """
+        odom_topic = self.resolve_topic_name(ODOM_TOPIC)
+
+        def unconnected() -> list[str]:
+            listeners = {
+                (i.node_namespace, i.node_name) for i in self.get_subscriptions_info_by_topic(odom_topic)
+            }
+            missing = []
+            for c in self.required:
+                topic = self.resolve_topic_name(c.topic)
+                talkers = {(i.node_namespace, i.node_name) for i in self.get_publishers_info_by_topic(topic)}
+                if not talkers & listeners:
+                    missing.append(f"no node publishes {topic} and subscribes {odom_topic}")
+            if self.odom_pub.get_subscription_count() < self.min_odom_subscribers:
+                missing.append(
+                    f"{self.odom_pub.get_subscription_count()} of min_odom_subscribers = "
+                    f"{self.min_odom_subscribers} subscribers on {odom_topic}"
+                )
+            return missing
+
+        if spin_until(executor, lambda: not unconnected(), self.startup_timeout):
+            return True
+        why = "; ".join(unconnected())
+        self.get_logger().error(
+            f"graph not connected after startup_timeout = {self.startup_timeout} s: {why}"
+        )
+        return False
+
+    def run_lockstep(self, executor) -> None:
+        while rclpy.ok():
+            self.awaited_ns = self.t_ns()
+            self.publish_state()
+            if self.finished():
+                break
+            timeout = self.startup_timeout if self.step == 0 else self.input_timeout
+            spin_until(executor, self._all_inputs_arrived, timeout)
+            late = [c for c in self.required if c.stamp_ns != self.awaited_ns]
+            for c in late:
+                c.missing += 1
+                self.get_logger().warning(
+                    f"step {self.step} (t = {self.awaited_ns / NS_PER_S:.3f} s): no wrench on "
+                    f"{self.resolve_topic_name(c.topic)} within {timeout} s, policy '{self.timeout_policy}'"
+                )
+                if self.timeout_policy == "zero":
+                    c.wrench = np.zeros(6)
+            if late and self.timeout_policy == "stop":
+                self.stopped_reason = "input timeout with timeout_policy 'stop'"
+                break
+            self.awaited_ns = -1
+            self.integrate()
+
+    def _all_inputs_arrived(self) -> bool:
+        return all(c.stamp_ns == self.awaited_ns for c in self.required)
+
+    # --- real time ------------------------------------------------------------------------
+    def run_realtime(self, executor) -> None:
+        dt = self.dt_ns / NS_PER_S
+        next_tick = time.monotonic()
+        while rclpy.ok():
+            self.publish_state()
+            if self.finished():
+                break
+            next_tick += dt
+            spin_until(executor, lambda: False, max(0.0, next_tick - time.monotonic()))
+            now = time.monotonic()
+            for c in self.inputs.values():
+                if c.accepted and now - c.received_wall > self.staleness_limit and c.wrench.any():
+                    c.stale += 1
+                    c.wrench = np.zeros(6)
+                    self.get_logger().warning(
+                        f"wrench on {self.resolve_topic_name(c.topic)} older than "
+                        f"staleness_limit = {self.staleness_limit} s: using zero"
+                    )
+            self.integrate()
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    executor = EventsExecutor()
+    node = None
+    exit_code = 0
+    try:
+        node = PlantNode()
+        executor.add_node(node)
+        if node.mode == "lockstep":
+            if node.wait_for_graph(executor):
+                node.run_lockstep(executor)
+            else:
+                exit_code = 3
+        else:
+            node.run_realtime(executor)
+        if node.stopped_reason:
+            node.get_logger().error(f"stopped at t = {node.t_ns() / NS_PER_S:.3f} s: {node.stopped_reason}")
+            exit_code = 4
+        node.publish_diagnostics()
+        node.get_logger().info(f"finished at t = {node.t_ns() / NS_PER_S:.3f} s after {node.step} steps")
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Exception as exc:  # a bad parameter or file: say which, exit non-zero
+        (node.get_logger() if node else rclpy.logging.get_logger("plant")).fatal(str(exc))
+        exit_code = 2
+    finally:
+        executor.shutdown(timeout_sec=1.0)
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    sys.exit(exit_code)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,49 @@
+"""Fixtures for integration tests over real DDS: a private domain, an rclpy context, node processes."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+import rclpy
+import yaml
+
+from ship_bringup.processes import DomainLock, NodeProcess
+
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+
+@pytest.fixture
+def domain_id():
+    with DomainLock() as lock:
+        yield lock.domain_id
+
+
+@pytest.fixture
+def ros_context(domain_id):
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    yield context
+    context.try_shutdown()
+
+
+def write_params(path: Path, sections: dict[str, dict]) -> Path:
+    path.write_text(yaml.safe_dump({f"/**/{node}": {"ros__parameters": p} for node, p in sections.items()}))
+    return path
+
+
+@pytest.fixture
+def start_node(domain_id, tmp_path):
+    """start_node(name, params) runs a node process on the test's domain; all are stopped at teardown."""
+    started: list[NodeProcess] = []
+
+    def start(name: str, params: dict, module: str | None = None) -> NodeProcess:
+        params_file = write_params(tmp_path / f"{name}_{len(started)}.yaml", {name: params})
+        process = NodeProcess.start(name, params_file, domain_id, tmp_path / "logs", module=module)
+        started.append(process)
+        return process
+
+    yield start
+    for process in started:
+        process.stop(sigint_timeout=5.0)

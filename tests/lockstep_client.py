@@ -1,0 +1,92 @@
+"""A test client of the plant's lockstep, in the test process: answers each odom with wrenches."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+
+from ship_plant.interface import (
+    CONTROL_WRENCH_TOPIC,
+    DISTURBANCE_WRENCH_TOPIC,
+    LOCKSTEP_QOS,
+    ODOM_TOPIC,
+    make_wrench,
+    spin_until,
+    stamp_to_ns,
+    state_from_odometry,
+)
+
+Answer = Callable[[Odometry], list[WrenchStamped] | None]
+
+
+def constant(tau) -> Answer:
+    tau = np.asarray(tau, dtype=float)
+    return lambda odom: [make_wrench(tau, odom.header.stamp)]
+
+
+class LockstepClient:
+    """Answers the plant on control and disturbance; records odom, /clock and /diagnostics."""
+
+    def __init__(self, context, control: Answer | None, disturbance: Answer | None = None, namespace="/ship"):
+        self.node = Node("test_client", namespace=namespace, context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.answers = {"control": control, "disturbance": disturbance or constant(np.zeros(6))}
+        self.pubs = {
+            "control": self.node.create_publisher(WrenchStamped, CONTROL_WRENCH_TOPIC, LOCKSTEP_QOS),
+            "disturbance": self.node.create_publisher(WrenchStamped, DISTURBANCE_WRENCH_TOPIC, LOCKSTEP_QOS),
+        }
+        self.odom: list[Odometry] = []
+        self.clock_ns: list[int] = []
+        self.diagnostics: list[DiagnosticArray] = []
+        self.answering = True
+        self.answer_until_ns: int | None = None  # answer only odom stamped before this
+        self.node.create_subscription(Odometry, ODOM_TOPIC, self._on_odom, LOCKSTEP_QOS)
+        best_effort = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
+        self.node.create_subscription(
+            Clock, "/clock", lambda m: self.clock_ns.append(stamp_to_ns(m.clock)), best_effort
+        )
+        self.node.create_subscription(DiagnosticArray, "/diagnostics", self.diagnostics.append, 10)
+
+    def _on_odom(self, msg: Odometry) -> None:
+        self.odom.append(msg)
+        if not self.answering:
+            return
+        if self.answer_until_ns is not None and stamp_to_ns(msg.header.stamp) >= self.answer_until_ns:
+            return
+        for name, answer in self.answers.items():
+            for wrench in (answer(msg) if answer else None) or []:
+                self.pubs[name].publish(wrench)
+
+    def spin_until(self, done: Callable[[], bool], timeout: float) -> bool:
+        return spin_until(self.executor, done, timeout)
+
+    def spin_for(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        spin_until(self.executor, lambda: time.monotonic() >= end, seconds + 1.0)
+
+    def states(self) -> np.ndarray:
+        return np.array([state_from_odometry(m) for m in self.odom])
+
+    def stamps_ns(self) -> list[int]:
+        return [stamp_to_ns(m.header.stamp) for m in self.odom]
+
+    def last_diagnostics(self) -> dict[str, str]:
+        status = self.diagnostics[-1].status[0]
+        return {kv.key: kv.value for kv in status.values}
+
+    def close(self) -> None:
+        if self.node is None:
+            return
+        self.executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
+        self.node = None
