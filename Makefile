@@ -35,6 +35,9 @@ format: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) bench/bench_model.py
+	$(PY) bench/bench_controller.py
+	$(PY) bench/bench_lockstep.py
+	$(PY) bench/switching_forms.py
 
 # The ROS way: build the packages with colcon, inside the venv so it finds rclpy.
 colcon: $(STAMP)

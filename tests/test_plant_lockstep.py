@@ -131,7 +131,9 @@ def test_two_runs_with_the_same_inputs_are_bit_identical(start_node, client_fact
     runs = []
     for _ in range(2):
         client = client_factory(answer)
-        plant = start_node("plant", plant_params(duration=2.0, initial_velocity=[1.0, 0.1, 0.0, 0.02, 0.0, 0.01]))
+        plant = start_node(
+            "plant", plant_params(duration=2.0, initial_velocity=[1.0, 0.1, 0.0, 0.02, 0.0, 0.01])
+        )
         assert run_to_end(client, plant) == 0
         runs.append((client.stamps_ns(), client.states()))
         client.close()

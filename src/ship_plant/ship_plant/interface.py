@@ -125,3 +125,44 @@ def declare(node, name: str, default, description: str, low=None, high=None, cho
     if choices and value not in choices:
         raise ValueError(f"parameter '{name}': '{value}' is not one of {', '.join(choices)}")
     return value
+
+
+def run_node(
+    make_node: Callable[[], object], name: str, body: Callable[[object, object], int] | None = None
+) -> None:
+    """The main() of every node of the graph: init, build, spin (or run body), shut down, exit.
+
+    body(node, executor) returns the exit code; without it the node spins (with a
+    timeout, always) until SIGINT or SIGTERM.  A bad parameter, file or expression raised
+    while building the node is logged as fatal and exits with code 2.
+    """
+    import sys
+
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.experimental import EventsExecutor
+
+    rclpy.init()
+    executor = EventsExecutor()
+    node = None
+    exit_code = 0
+    try:
+        node = make_node()
+        executor.add_node(node)
+        if body is not None:
+            exit_code = body(node, executor)
+        else:
+            while rclpy.ok():
+                executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Exception as exc:
+        logger = node.get_logger() if node is not None else rclpy.logging.get_logger(name)
+        logger.fatal(f"{type(exc).__name__}: {exc}")
+        exit_code = 2
+    finally:
+        executor.shutdown(timeout_sec=1.0)
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    sys.exit(exit_code)

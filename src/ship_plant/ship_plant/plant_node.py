@@ -7,7 +7,6 @@ Real time: steps on a wall-clock timer with the latest wrenches.
 
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import dataclass
 
@@ -16,8 +15,6 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
-from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
@@ -35,6 +32,7 @@ from .interface import (
     declare,
     fill_odometry,
     ns_to_stamp,
+    run_node,
     spin_until,
     stamp_to_ns,
     wrench_rejection,
@@ -328,37 +326,25 @@ class PlantNode(Node):
             self.integrate()
 
 
-def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    executor = EventsExecutor()
-    node = None
+def run_simulation(node: PlantNode, executor) -> int:
+    """The plant's own loop; its exit code: 0 done, 3 graph not connected, 4 stopped by policy."""
     exit_code = 0
-    try:
-        node = PlantNode()
-        executor.add_node(node)
-        if node.mode == "lockstep":
-            if node.wait_for_graph(executor):
-                node.run_lockstep(executor)
-            else:
-                exit_code = 3
-        else:
-            node.run_realtime(executor)
-        if node.stopped_reason:
-            node.get_logger().error(f"stopped at t = {node.t_ns() / NS_PER_S:.3f} s: {node.stopped_reason}")
-            exit_code = 4
-        node.publish_diagnostics()
-        node.get_logger().info(f"finished at t = {node.t_ns() / NS_PER_S:.3f} s after {node.step} steps")
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception as exc:  # a bad parameter or file: say which, exit non-zero
-        (node.get_logger() if node else rclpy.logging.get_logger("plant")).fatal(str(exc))
-        exit_code = 2
-    finally:
-        executor.shutdown(timeout_sec=1.0)
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    sys.exit(exit_code)
+    if node.mode == "realtime":
+        node.run_realtime(executor)
+    elif node.wait_for_graph(executor):
+        node.run_lockstep(executor)
+    else:
+        exit_code = 3
+    if node.stopped_reason:
+        node.get_logger().error(f"stopped at t = {node.t_ns() / NS_PER_S:.3f} s: {node.stopped_reason}")
+        exit_code = 4
+    node.publish_diagnostics()
+    node.get_logger().info(f"finished at t = {node.t_ns() / NS_PER_S:.3f} s after {node.step} steps")
+    return exit_code
+
+
+def main() -> None:
+    run_node(PlantNode, "plant", run_simulation)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,56 @@
+"""One control step: Q^c from the nominal model at the measured state, plus Q^u."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ship_plant.dynamics import ShipModel
+from ship_plant.integration import state_to_eta
+from ship_plant.kinematics import Array, quaternion_to_rotation
+
+from .constraints import CompiledConstraints, ConstraintEvaluation
+from .fundamental_equation import ConstraintForce
+from .uncertainty_control import UncertaintyCompensator
+
+
+@dataclass
+class ControlOutput:
+    constraint_force: Array  # Q^c
+    uncertainty_force: Array  # Q^u (zeros when compensation is off)
+    constraints: ConstraintEvaluation  # A, b, h, h_dot at the measured state
+    sliding_variable: Array  # s (zeros when compensation is off)
+
+    @property
+    def total(self) -> Array:
+        return self.constraint_force + self.uncertainty_force
+
+
+class ConstrainedMotionController:
+    """Q^c + Q^u for the nominal model, at a measured 13-state [position, quaternion, nu]."""
+
+    def __init__(
+        self,
+        nominal: ShipModel,
+        constraints: CompiledConstraints,
+        compensator: UncertaintyCompensator | None = None,
+    ) -> None:
+        self.nominal = nominal
+        self.constraints = constraints
+        self.constraint_force = ConstraintForce(nominal.M)
+        self.compensator = compensator
+        self._last_t: float | None = None
+
+    def step(self, x: Array, t: float) -> ControlOutput:
+        R = quaternion_to_rotation(x[3:7])
+        nu = x[7:]
+        Q = self.nominal.model_forces(x[:3], R, nu)
+        evaluation = self.constraints.evaluate(state_to_eta(x), nu, t)
+        Qc = self.constraint_force(evaluation.A, evaluation.b, Q)
+        Qu, s = np.zeros(6), np.zeros(6)
+        if self.compensator is not None:
+            dt = 0.0 if self._last_t is None else t - self._last_t
+            Qu, s = self.compensator.step(nu, dt, self.constraint_force.M_inv @ (Q + Qc))
+        self._last_t = t
+        return ControlOutput(Qc, Qu, evaluation, s)

@@ -1,0 +1,149 @@
+"""The controller node: answers each /ship/odom with Q^c + Q^u on /ship/control/wrench.
+
+Every output is stamped with the odometry stamp it answers, which is what the plant's
+lockstep waits for.  For analysis it also publishes Q^c, Q^u and the constraint errors.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from ship_plant.dynamics import ShipModel
+from ship_plant.interface import (
+    BODY_FRAME_ID,
+    CONTROL_WRENCH_TOPIC,
+    DEFAULT_NAMESPACE,
+    LOCKSTEP_QOS,
+    NS_PER_S,
+    ODOM_TOPIC,
+    declare,
+    make_wrench,
+    run_node,
+    stamp_to_ns,
+    state_from_odometry,
+)
+from ship_plant.vessel import load_vessel
+
+from .constraints import CompiledConstraints, Constraint
+from .control_law import ConstrainedMotionController
+from .uncertainty_control import (
+    DISCRETISATIONS,
+    SWITCHING_FUNCTIONS,
+    CompensationGains,
+    UncertaintyCompensator,
+)
+
+CONSTRAINT_WRENCH_TOPIC = "control/constraint_wrench"
+UNCERTAINTY_WRENCH_TOPIC = "control/uncertainty_wrench"
+CONSTRAINT_ERRORS_TOPIC = "control/constraint_errors"
+
+# The paper's constraints (eqs. 20-22): roll held at zero, the path y = x^2.  The paper
+# gives no alpha, beta: critically damped pairs, alpha = w^2, beta = 2 w, with w = 2 rad/s
+# for roll and w = 1 rad/s for the path.
+DEFAULT_CONSTRAINTS = {"roll": ("phi", 4.0, 4.0), "path": ("x**2 - y", 1.0, 2.0)}
+
+
+class ControllerNode(Node):
+    def __init__(self) -> None:
+        super().__init__("controller", namespace=DEFAULT_NAMESPACE)
+        d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
+        vessel_file = d("vessel_file", "", "vessel parameter file of the nominal model; empty: the catamaran")
+        self.body_frame_id = d("body_frame_id", BODY_FRAME_ID, "frame id of the published wrenches (FRD)")
+        names = d("constraints.names", list(DEFAULT_CONSTRAINTS), "names of the constraints, in order")
+        constraints = []
+        for name in names:
+            expr, alpha, beta = DEFAULT_CONSTRAINTS.get(name, ("", 1.0, 2.0))
+            constraints.append(
+                Constraint(
+                    name=name,
+                    expression=d(f"constraints.{name}.expression", expr, "h(eta, t) or g(eta, nu, t), = 0"),
+                    alpha=d(
+                        f"constraints.{name}.alpha", alpha, "stabilisation alpha, 1/s^2 (eq. 22)", 0.0, 1e6
+                    ),
+                    beta=d(f"constraints.{name}.beta", beta, "stabilisation beta, 1/s (eq. 22)", 0.0, 1e6),
+                )
+            )
+        self.compiled = CompiledConstraints(constraints)
+        nominal = ShipModel(load_vessel(vessel_file))
+
+        compensator = None
+        self.compensation = d("compensation.enabled", True, "add Q^u (false reproduces Fig. 9)")
+        if self.compensation:
+            defaults = CompensationGains()
+            gains = CompensationGains(
+                n=d("compensation.n", defaults.n, "n of eq. 37: generalised coordinates", 1, 6),
+                k=d("compensation.k", defaults.k, "k of eq. 37-38, 1/s", 1e-6, 1e6),
+                sigma=d("compensation.sigma", defaults.sigma, "sigma of eq. 37", 1e-9, 1e6),
+                beta0=d("compensation.beta0", defaults.beta0, "beta0 of eq. 42-43", 0.0, 1e9),
+                gamma=d("compensation.gamma", defaults.gamma, "Gamma, bound of eq. 39, m/s^2", 0.0, 1e9),
+                alpha_c=d("compensation.alpha_c", defaults.alpha_c, "alpha_c of eq. 37", 1e-9, 1e9),
+                alpha0=d("compensation.alpha0", defaults.alpha0, "alpha0 of eq. 40", 1e-9, 1.0),
+                epsilon=d("compensation.epsilon", defaults.epsilon, "epsilon of eq. 37", 1e-12, 1e6),
+            )
+            switching = d(
+                "compensation.switching", "cube", "switching function f of G(s)", choices=SWITCHING_FUNCTIONS
+            )
+            form = d(
+                "compensation.discretisation",
+                "implicit",
+                "implicit (backward Euler, stable at 100 Hz) or explicit (the paper's, diverges)",
+                choices=DISCRETISATIONS,
+            )
+            bound = d(
+                "compensation.mass_uncertainty_bound", 0.2, "assumed |deltaM| / M for eq. 40-41", 0.0, 10.0
+            )
+            compensator = UncertaintyCompensator(nominal.M, gains, switching, form)
+            margin = gains.gain_condition_margin(bound)
+            log = self.get_logger().info if margin >= 0 else self.get_logger().warning
+            log(
+                f"gain condition (eq. 40) margin 1 - n sigma ||Mbar|| - alpha0 = {margin:.4g} "
+                f"for deltaM/M = {bound}{'' if margin >= 0 else ': not met (as in the paper)'}"
+            )
+        self.controller = ConstrainedMotionController(nominal, self.compiled, compensator)
+
+        self.wrench_pub = self.create_publisher(WrenchStamped, CONTROL_WRENCH_TOPIC, LOCKSTEP_QOS)
+        self.qc_pub = self.create_publisher(WrenchStamped, CONSTRAINT_WRENCH_TOPIC, LOCKSTEP_QOS)
+        self.qu_pub = self.create_publisher(WrenchStamped, UNCERTAINTY_WRENCH_TOPIC, LOCKSTEP_QOS)
+        self.errors_pub = self.create_publisher(Float64MultiArray, CONSTRAINT_ERRORS_TOPIC, LOCKSTEP_QOS)
+        labels = ["stamp_s"] + [f"{n}{suffix}" for n in self.compiled.names for suffix in ("", "_rate")]
+        self.errors = Float64MultiArray()
+        self.errors.layout.dim = [
+            MultiArrayDimension(label=",".join(labels), size=len(labels), stride=len(labels))
+        ]
+        self.create_subscription(Odometry, ODOM_TOPIC, self.on_odom, LOCKSTEP_QOS)
+        self.get_logger().info(
+            f"constraints {', '.join(f'{c.name}: {c.expression} = 0' for c in constraints)}; "
+            f"Q^u {'on' if self.compensation else 'off'}"
+        )
+
+    def on_odom(self, msg: Odometry) -> None:
+        x = state_from_odometry(msg)
+        if not np.all(np.isfinite(x)):
+            self.get_logger().warning(
+                f"odometry stamped {stamp_to_ns(msg.header.stamp)} ns is not finite: ignored"
+            )
+            return
+        t = stamp_to_ns(msg.header.stamp) / NS_PER_S
+        out = self.controller.step(x, t)
+        stamp = msg.header.stamp
+        self.errors.data = [
+            t,
+            *np.column_stack([out.constraints.value, out.constraints.rate]).ravel().tolist(),
+        ]
+        self.errors_pub.publish(self.errors)
+        self.qc_pub.publish(make_wrench(out.constraint_force, stamp, self.body_frame_id))
+        self.qu_pub.publish(make_wrench(out.uncertainty_force, stamp, self.body_frame_id))
+        # last: the plant steps on as soon as this arrives
+        self.wrench_pub.publish(make_wrench(out.total, stamp, self.body_frame_id))
+
+
+def main() -> None:
+    run_node(ControllerNode, "controller")
+
+
+if __name__ == "__main__":
+    main()
