@@ -23,6 +23,7 @@ from ship_plant.interface import (
     spin_until,
     stamp_to_ns,
     state_from_odometry,
+    wait_for_matched_subscribers,
 )
 
 Answer = Callable[[Odometry], list[WrenchStamped] | None]
@@ -37,25 +38,47 @@ class LockstepClient:
     """Answers the plant on control and disturbance; records odom, /clock and /diagnostics."""
 
     def __init__(self, context, control: Answer | None, disturbance: Answer | None = None, namespace="/ship"):
+        """control, disturbance: how to answer each odom on that input; None: do not answer it."""
         self.node = Node("test_client", namespace=namespace, context=context)
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
-        self.answers = {"control": control, "disturbance": disturbance or constant(np.zeros(6))}
+        self.answers = {"control": control, "disturbance": disturbance}
+        topics = {"control": CONTROL_WRENCH_TOPIC, "disturbance": DISTURBANCE_WRENCH_TOPIC}
         self.pubs = {
-            "control": self.node.create_publisher(WrenchStamped, CONTROL_WRENCH_TOPIC, LOCKSTEP_QOS),
-            "disturbance": self.node.create_publisher(WrenchStamped, DISTURBANCE_WRENCH_TOPIC, LOCKSTEP_QOS),
+            name: self.node.create_publisher(WrenchStamped, topics[name], LOCKSTEP_QOS)
+            for name, answer in self.answers.items()
+            if answer is not None
         }
         self.odom: list[Odometry] = []
         self.clock_ns: list[int] = []
         self.diagnostics: list[DiagnosticArray] = []
         self.answering = True
+        self.matched = False
         self.answer_until_ns: int | None = None  # answer only odom stamped before this
         self.node.create_subscription(Odometry, ODOM_TOPIC, self._on_odom, LOCKSTEP_QOS)
         best_effort = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
         self.node.create_subscription(
             Clock, "/clock", lambda m: self.clock_ns.append(stamp_to_ns(m.clock)), best_effort
         )
-        self.node.create_subscription(DiagnosticArray, "/diagnostics", self.diagnostics.append, 10)
+        self.node.create_subscription(
+            DiagnosticArray, "/diagnostics", lambda m: self.diagnostics.append(m), 10
+        )
+        self.heard: dict[str, list[WrenchStamped]] = {}
+        self.listeners: dict[str, object] = {}
+
+    def listen(self, topic: str) -> list[WrenchStamped]:
+        """Record every WrenchStamped on topic (relative to the namespace)."""
+        heard = self.heard.setdefault(topic, [])
+        self.listeners[topic] = self.node.create_subscription(
+            WrenchStamped, topic, lambda m: heard.append(m), LOCKSTEP_QOS
+        )
+        return heard
+
+    def wait_for_talkers(self, timeout: float = 20.0) -> bool:
+        """Spin until every listened topic is matched with a publisher (none of it lost then)."""
+        return self.spin_until(
+            lambda: all(s.get_publisher_count() > 0 for s in self.listeners.values()), timeout
+        )
 
     def _on_odom(self, msg: Odometry) -> None:
         self.odom.append(msg)
@@ -63,6 +86,9 @@ class LockstepClient:
             return
         if self.answer_until_ns is not None and stamp_to_ns(msg.header.stamp) >= self.answer_until_ns:
             return
+        if not self.matched:
+            self.matched = True  # one wait, at the first odom
+            wait_for_matched_subscribers(self.node, list(self.pubs.values()))
         for name, answer in self.answers.items():
             for wrench in (answer(msg) if answer else None) or []:
                 self.pubs[name].publish(wrench)

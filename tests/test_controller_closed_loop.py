@@ -22,7 +22,9 @@ def in_process(compensate: bool):
     vessel = load_vessel()
     nominal = ShipModel(vessel)
     actual = ShipModel(vessel, mass_uncertainty=0.2, force_uncertainty=0.3)
-    constraints = CompiledConstraints([Constraint("roll", "phi", 4.0, 4.0), Constraint("path", "x**2 - y", 1.0, 2.0)])
+    constraints = CompiledConstraints(
+        [Constraint("roll", "phi", 4.0, 4.0), Constraint("path", "x**2 - y", 1.0, 2.0)]
+    )
     compensator = UncertaintyCompensator(nominal.M) if compensate else None
     controller = ConstrainedMotionController(nominal, constraints, compensator)
     x0 = make_state(POSE, np.zeros(6))

@@ -13,6 +13,7 @@ from ship_plant.interface import make_wrench
 from ship_plant.vessel import load_vessel
 
 DT = 0.05
+ANSWER_ZERO = constant(np.zeros(6))
 
 
 def plant_params(**overrides):
@@ -23,8 +24,8 @@ def plant_params(**overrides):
 def client_factory(ros_context):
     clients = []
 
-    def make(*args, **kwargs):
-        clients.append(LockstepClient(ros_context, *args, **kwargs))
+    def make(control, disturbance=ANSWER_ZERO):
+        clients.append(LockstepClient(ros_context, control, disturbance))
         return clients[-1]
 
     yield make

@@ -25,6 +25,7 @@ from ship_plant.interface import (
     run_node,
     stamp_to_ns,
     state_from_odometry,
+    wait_for_matched_subscribers,
 )
 from ship_plant.vessel import load_vessel
 
@@ -114,6 +115,7 @@ class ControllerNode(Node):
         self.errors.layout.dim = [
             MultiArrayDimension(label=",".join(labels), size=len(labels), stride=len(labels))
         ]
+        self.matched = False  # all our publishers matched with their subscribers (checked at the first odom)
         self.create_subscription(Odometry, ODOM_TOPIC, self.on_odom, LOCKSTEP_QOS)
         self.get_logger().info(
             f"constraints {', '.join(f'{c.name}: {c.expression} = 0' for c in constraints)}; "
@@ -121,6 +123,9 @@ class ControllerNode(Node):
         )
 
     def on_odom(self, msg: Odometry) -> None:
+        if not self.matched:
+            self.matched = True  # one wait, at the first odom
+            wait_for_matched_subscribers(self, [self.errors_pub, self.qc_pub, self.qu_pub, self.wrench_pub])
         x = state_from_odometry(msg)
         if not np.all(np.isfinite(x)):
             self.get_logger().warning(

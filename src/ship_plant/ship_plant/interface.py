@@ -166,3 +166,23 @@ def run_node(
             node.destroy_node()
         rclpy.try_shutdown()
     sys.exit(exit_code)
+
+
+def wait_for_matched_subscribers(node, publishers, timeout_s: float = 5.0) -> bool:
+    """Wait until each publisher has matched every subscriber the graph knows of.
+
+    DDS matches the two ends of a topic independently; a message published to a reader
+    this writer has not matched yet is lost (volatile durability).  Clients call this
+    before their first reply, so the plant's step 0 is never lost.  The matching runs in
+    DDS threads, so no spinning is needed here.
+    """
+    deadline = time.monotonic() + timeout_s
+    while True:
+        pending = [p for p in publishers if p.get_subscription_count() < node.count_subscribers(p.topic_name)]
+        if not pending:
+            return True
+        if time.monotonic() >= deadline:
+            topics = ", ".join(p.topic_name for p in pending)
+            node.get_logger().warning(f"after {timeout_s} s, still unmatched subscribers on {topics}")
+            return False
+        time.sleep(0.001)

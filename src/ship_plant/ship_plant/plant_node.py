@@ -58,6 +58,7 @@ class InputChannel:
     missing: int = 0  # lockstep steps that timed out waiting for this input
     stale: int = 0  # real-time steps that found the wrench older than the staleness limit
     rejected: int = 0
+    subscription: object = None
 
 
 class PlantNode(Node):
@@ -95,7 +96,7 @@ class PlantNode(Node):
         }
         self.required = [c for c in self.inputs.values() if c.required]
         for channel in self.inputs.values():
-            self.create_subscription(
+            channel.subscription = self.create_subscription(
                 WrenchStamped, channel.topic, lambda msg, c=channel: self._on_wrench(c, msg), LOCKSTEP_QOS
             )
         self.odom_pub = self.create_publisher(Odometry, ODOM_TOPIC, LOCKSTEP_QOS)
@@ -246,10 +247,11 @@ class PlantNode(Node):
 
     # --- lockstep -------------------------------------------------------------------------
     def wait_for_graph(self, executor) -> bool:
-        """Wait until each required input has a publisher whose node also subscribes odom.
+        """Wait until each required input is matched with a client that also hears odom.
 
-        Matching by node: a client that publishes a wrench must also hear the odom it
-        answers.  min_odom_subscribers adds observers (a recorder) to wait for.
+        Matched means the DDS endpoints are connected (a message cannot be lost to a
+        discovery race), not only that the graph lists them.  odom must be matched with
+        every client node and with min_odom_subscribers in all (observers: a recorder).
         """
         odom_topic = self.resolve_topic_name(ODOM_TOPIC)
 
@@ -257,16 +259,18 @@ class PlantNode(Node):
             listeners = {
                 (i.node_namespace, i.node_name) for i in self.get_subscriptions_info_by_topic(odom_topic)
             }
+            clients: set[tuple[str, str]] = set()
             missing = []
             for c in self.required:
                 topic = self.resolve_topic_name(c.topic)
                 talkers = {(i.node_namespace, i.node_name) for i in self.get_publishers_info_by_topic(topic)}
-                if not talkers & listeners:
+                clients |= talkers
+                if not talkers & listeners or c.subscription.get_publisher_count() == 0:
                     missing.append(f"no node publishes {topic} and subscribes {odom_topic}")
-            if self.odom_pub.get_subscription_count() < self.min_odom_subscribers:
+            wanted = max(self.min_odom_subscribers, len(clients))
+            if self.odom_pub.get_subscription_count() < wanted:
                 missing.append(
-                    f"{self.odom_pub.get_subscription_count()} of min_odom_subscribers = "
-                    f"{self.min_odom_subscribers} subscribers on {odom_topic}"
+                    f"{self.odom_pub.get_subscription_count()} of {wanted} subscribers on {odom_topic}"
                 )
             return missing
 

@@ -74,6 +74,21 @@ _SCHEMA: dict[str, dict[str, tuple[int, str | None]]] = {
     # Added mass may be negative (catamaran heave at some frequencies); M must stay positive definite.
     "added_mass": {"diagonal": (6, _ANY)},
     "damping": {"linear": (6, _NONNEG), "quadratic": (6, _NONNEG)},
+    "windage": {
+        "superstructure_length": (0, _NONNEG),
+        "superstructure_breadth": (0, _NONNEG),
+        "superstructure_height": (0, _NONNEG),
+        "frontal_area": (0, _POS),
+        "lateral_area": (0, _POS),
+        "centroid_height": (0, _ANY),
+        "centroid_longitudinal": (0, _ANY),
+        "blendermann_coefficients": (5, _POS),
+    },
+    "morison": {
+        "strips_per_hull": (0, _POS),
+        "added_mass_coefficients": (3, _NONNEG),
+        "drag_coefficients": (3, _NONNEG),
+    },
 }
 
 

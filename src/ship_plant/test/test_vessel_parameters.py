@@ -86,6 +86,18 @@ def test_derived_values_follow_from_their_formulas():
     assert v["quadratic"] == pytest.approx(quadratic, rel=1e-5)
 
 
+def test_windage_follows_from_its_formulas():
+    v = load_vessel()
+    L, B, D, T = v["length"], v["beam_overall"], v["depth"], v["draught"]
+    ls, bs, hs = v["superstructure_length"], v["superstructure_breadth"], v["superstructure_height"]
+    freeboard = D - T
+    A_L = L * freeboard + ls * hs
+    assert v["frontal_area"] == pytest.approx(B * freeboard + bs * hs, rel=1e-5)
+    assert v["lateral_area"] == pytest.approx(A_L, rel=1e-5)
+    centroid = (L * freeboard * freeboard / 2 + ls * hs * (freeboard + hs / 2)) / A_L
+    assert v["centroid_height"] == pytest.approx(centroid, rel=1e-5)
+
+
 def test_mass_matrix_is_symmetric_positive_definite():
     M = load_vessel().mass_matrix
     np.testing.assert_allclose(M, M.T)

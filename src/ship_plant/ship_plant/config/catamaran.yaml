@@ -82,3 +82,21 @@ damping:                   # derived; stored as positive magnitudes, the force i
   #   q4 = rho C_dw A_h (s/2)^3 (both hulls heaving at +-s/2 when rolling),
   #   q5 = 2 rho C_dw B_h L^4 / 64,  q6 = 2 rho C_dv T L^4 / 64 (MATH.md, per hull x 2).
   quadratic: [1136.97, 23940.0, 24620.0, 276766.0, 5608740.0, 4363060.0]
+
+windage:                   # above-water geometry for wind loads (Blendermann 1994; Fossen 2021 sec. 10.1)
+  superstructure_length: 8.0    # m, assumed deckhouse l_s (not in the paper)
+  superstructure_breadth: 5.0   # m, assumed b_s
+  superstructure_height: 2.5    # m, assumed h_s
+  frontal_area: 24.3229    # m^2, A_F = B (D - T) + b_s h_s
+  lateral_area: 54.38      # m^2, A_L = L (D - T) + l_s h_s
+  centroid_height: 1.76596 # m, s_H above the waterline: area-weighted centroids of hull side and deckhouse
+  centroid_longitudinal: 0.0  # m, s_L ahead of midships: deckhouse assumed centred
+  # Blendermann's [CD_t, CD_lAF(0), CD_lAF(pi), delta, kappa] for a ferry (Fossen 2021 Table 10.2,
+  # MSS blendermann94.m, vessel 8): a river catamaran with a deckhouse.
+  blendermann_coefficients: [0.90, 0.45, 0.50, 0.80, 1.1]
+
+morison:                   # strips of both demi-hulls for wave loads (paper eq. 19)
+  strips_per_hull: 12      # -, strips of length L / 12 = 1.5 m, at T/2 below the waterline
+  # Per body axis [x, y, z] of a rectangular section B_h x T (B_h/T = 1.29):
+  added_mass_coefficients: [0.1, 1.0, 1.0]  # C_a: 0.1 surge (as A11 = 0.1 m), 1.0 for a rectangle (DNV-RP-C205 Table D-1)
+  drag_coefficients: [0.5, 1.0, 1.0]        # C_d: the calm-water drag coefficients above

@@ -1,0 +1,105 @@
+"""The disturbance node: answers each /ship/odom with the wind + wave wrench on /ship/disturbance/wrench.
+
+Stamped with the odometry stamp it answers, so it serves the plant's lockstep.  The parts
+are published too (wind_wrench, wave_wrench) for analysis.  The current is a plant
+parameter (it acts through the plant's damping), not a load of this node.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+
+from ship_plant.interface import (
+    BODY_FRAME_ID,
+    DEFAULT_NAMESPACE,
+    DISTURBANCE_WRENCH_TOPIC,
+    LOCKSTEP_QOS,
+    NS_PER_S,
+    ODOM_TOPIC,
+    declare,
+    make_wrench,
+    run_node,
+    stamp_to_ns,
+    state_from_odometry,
+    wait_for_matched_subscribers,
+)
+from ship_plant.vessel import load_vessel
+
+from .loads import WAVE_MODES, EnvironmentConditions, EnvironmentLoads
+
+WIND_WRENCH_TOPIC = "disturbance/wind_wrench"
+WAVE_WRENCH_TOPIC = "disturbance/wave_wrench"
+
+
+class DisturbanceNode(Node):
+    def __init__(self) -> None:
+        super().__init__("disturbance", namespace=DEFAULT_NAMESPACE)
+        d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
+        defaults = EnvironmentConditions()
+        vessel = load_vessel(d("vessel_file", "", "vessel parameter file; empty: the packaged catamaran"))
+        self.body_frame_id = d("body_frame_id", BODY_FRAME_ID, "frame id of the published wrenches (FRD)")
+        conditions = EnvironmentConditions(
+            wind_enabled=d("wind.enabled", defaults.wind_enabled, "apply wind loads"),
+            wind_speed=d("wind.speed", defaults.wind_speed, "mean wind speed, m/s", 0.0, 80.0),
+            wind_direction=d(
+                "wind.direction", defaults.wind_direction, "wind comes FROM, deg (0 N, 90 E)", -360.0, 360.0
+            ),
+            gust_std=d(
+                "wind.gust_std", defaults.gust_std, "gust speed standard deviation, m/s; 0: none", 0.0, 40.0
+            ),
+            gust_correlation_time=d(
+                "wind.gust_correlation_time",
+                defaults.gust_correlation_time,
+                "gust correlation time, s",
+                0.01,
+                3600.0,
+            ),
+            wave_mode=d("waves.mode", defaults.wave_mode, "none, regular or jonswap", choices=WAVE_MODES),
+            wave_height=d("waves.height", defaults.wave_height, "H (regular) or Hs (jonswap), m", 0.0, 20.0),
+            wave_period=d("waves.period", defaults.wave_period, "T (regular) or Tp (jonswap), s", 0.5, 30.0),
+            wave_gamma=d("waves.gamma", defaults.wave_gamma, "JONSWAP peak enhancement factor", 1.0, 10.0),
+            wave_direction=d(
+                "waves.direction",
+                defaults.wave_direction,
+                "waves travel TOWARDS, deg (0 N, 90 E)",
+                -360.0,
+                360.0,
+            ),
+            wave_components=d("waves.components", defaults.wave_components, "JONSWAP components", 1, 5000),
+            water_depth=d("waves.water_depth", defaults.water_depth, "water depth, m", 0.1, 1e4),
+            seed=d("seed", defaults.seed, "seed of wave phases and gusts: same seed, same run", 0, 2**31 - 1),
+        )
+        self.loads = EnvironmentLoads(vessel, conditions)
+        self.pub = self.create_publisher(WrenchStamped, DISTURBANCE_WRENCH_TOPIC, LOCKSTEP_QOS)
+        self.wind_pub = self.create_publisher(WrenchStamped, WIND_WRENCH_TOPIC, LOCKSTEP_QOS)
+        self.wave_pub = self.create_publisher(WrenchStamped, WAVE_WRENCH_TOPIC, LOCKSTEP_QOS)
+        self.matched = False  # all our publishers matched with their subscribers (checked at the first odom)
+        self.create_subscription(Odometry, ODOM_TOPIC, self.on_odom, LOCKSTEP_QOS)
+        self.get_logger().info(f"environment: {conditions}")
+
+    def on_odom(self, msg: Odometry) -> None:
+        if not self.matched:
+            self.matched = True  # one wait, at the first odom
+            wait_for_matched_subscribers(self, [self.wind_pub, self.wave_pub, self.pub])
+        x = state_from_odometry(msg)
+        if not np.all(np.isfinite(x)):
+            self.get_logger().warning(
+                f"odometry stamped {stamp_to_ns(msg.header.stamp)} ns is not finite: ignored"
+            )
+            return
+        wind, wave = self.loads.wrench(x, stamp_to_ns(msg.header.stamp) / NS_PER_S)
+        stamp = msg.header.stamp
+        self.wind_pub.publish(make_wrench(wind, stamp, self.body_frame_id))
+        self.wave_pub.publish(make_wrench(wave, stamp, self.body_frame_id))
+        self.pub.publish(make_wrench(wind + wave, stamp, self.body_frame_id))  # last: the plant waits on it
+
+
+def main() -> None:
+    run_node(DisturbanceNode, "disturbance")
+
+
+if __name__ == "__main__":
+    main()
