@@ -18,7 +18,7 @@ $(STAMP): requirements.txt $(wildcard src/*/setup.py)
 
 # The main job: the paper's compensated scenario end to end (bag, figures, summary) in runs/.
 run: $(STAMP)
-	$(PY) -m ship_plant.offline_run
+	$(VENV)/bin/ship-sim run paper_uncertain_compensated
 
 # Every test.  pytest's exit code 5 means no test was collected: that is a failure here.
 test: $(STAMP)

@@ -19,10 +19,12 @@ from rclpy.node import Node
 
 from ship_bringup.processes import DomainLock, NodeProcess
 from ship_plant.interface import (
+    ALL_READER_QOS,
     CONTROL_WRENCH_TOPIC,
     DISTURBANCE_WRENCH_TOPIC,
-    LOCKSTEP_QOS,
+    LATEST_READER_QOS,
     ODOM_TOPIC,
+    WRITER_QOS,
     spin_until,
 )
 
@@ -35,10 +37,13 @@ def echo_main() -> None:
     node = Node("pingpong", namespace="/ship")
     executor = EventsExecutor()
     executor.add_node(node)
-    pub = node.create_publisher(Odometry, ODOM_TOPIC, LOCKSTEP_QOS)
+    pub = node.create_publisher(Odometry, ODOM_TOPIC, WRITER_QOS)
     answered = [0]
     node.create_subscription(
-        WrenchStamped, CONTROL_WRENCH_TOPIC, lambda m: answered.__setitem__(0, answered[0] + 1), LOCKSTEP_QOS
+        WrenchStamped,
+        CONTROL_WRENCH_TOPIC,
+        lambda m: answered.__setitem__(0, answered[0] + 1),
+        ALL_READER_QOS,
     )
     spin_until(
         executor,
@@ -63,8 +68,8 @@ def measure(domain: int, child: list[str] | tuple[str, dict], answer_disturbance
     node = Node("bench_client", namespace="/ship", context=context)
     executor = EventsExecutor(context=context)
     executor.add_node(node)
-    control = node.create_publisher(WrenchStamped, CONTROL_WRENCH_TOPIC, LOCKSTEP_QOS)
-    disturbance = node.create_publisher(WrenchStamped, DISTURBANCE_WRENCH_TOPIC, LOCKSTEP_QOS)
+    control = node.create_publisher(WrenchStamped, CONTROL_WRENCH_TOPIC, WRITER_QOS)
+    disturbance = node.create_publisher(WrenchStamped, DISTURBANCE_WRENCH_TOPIC, WRITER_QOS)
     times: list[float] = []
     wrench = WrenchStamped()
     wrench.header.frame_id = "base_link_frd"
@@ -76,7 +81,7 @@ def measure(domain: int, child: list[str] | tuple[str, dict], answer_disturbance
         if answer_disturbance:
             disturbance.publish(wrench)
 
-    node.create_subscription(Odometry, ODOM_TOPIC, on_odom, LOCKSTEP_QOS)
+    node.create_subscription(Odometry, ODOM_TOPIC, on_odom, LATEST_READER_QOS)
     with tempfile.TemporaryDirectory() as tmp:
         if isinstance(child, tuple):
             name, params = child

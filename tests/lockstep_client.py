@@ -15,15 +15,15 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from ship_plant.interface import (
+    ALL_READER_QOS,
     CONTROL_WRENCH_TOPIC,
     DISTURBANCE_WRENCH_TOPIC,
-    LOCKSTEP_QOS,
     ODOM_TOPIC,
+    WRITER_QOS,
     make_wrench,
     spin_until,
     stamp_to_ns,
     state_from_odometry,
-    wait_for_matched_subscribers,
 )
 
 Answer = Callable[[Odometry], list[WrenchStamped] | None]
@@ -45,7 +45,7 @@ class LockstepClient:
         self.answers = {"control": control, "disturbance": disturbance}
         topics = {"control": CONTROL_WRENCH_TOPIC, "disturbance": DISTURBANCE_WRENCH_TOPIC}
         self.pubs = {
-            name: self.node.create_publisher(WrenchStamped, topics[name], LOCKSTEP_QOS)
+            name: self.node.create_publisher(WrenchStamped, topics[name], WRITER_QOS)
             for name, answer in self.answers.items()
             if answer is not None
         }
@@ -53,9 +53,8 @@ class LockstepClient:
         self.clock_ns: list[int] = []
         self.diagnostics: list[DiagnosticArray] = []
         self.answering = True
-        self.matched = False
         self.answer_until_ns: int | None = None  # answer only odom stamped before this
-        self.node.create_subscription(Odometry, ODOM_TOPIC, self._on_odom, LOCKSTEP_QOS)
+        self.node.create_subscription(Odometry, ODOM_TOPIC, self._on_odom, ALL_READER_QOS)
         best_effort = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
         self.node.create_subscription(
             Clock, "/clock", lambda m: self.clock_ns.append(stamp_to_ns(m.clock)), best_effort
@@ -70,7 +69,7 @@ class LockstepClient:
         """Record every WrenchStamped on topic (relative to the namespace)."""
         heard = self.heard.setdefault(topic, [])
         self.listeners[topic] = self.node.create_subscription(
-            WrenchStamped, topic, lambda m: heard.append(m), LOCKSTEP_QOS
+            WrenchStamped, topic, lambda m: heard.append(m), ALL_READER_QOS
         )
         return heard
 
@@ -86,9 +85,6 @@ class LockstepClient:
             return
         if self.answer_until_ns is not None and stamp_to_ns(msg.header.stamp) >= self.answer_until_ns:
             return
-        if not self.matched:
-            self.matched = True  # one wait, at the first odom
-            wait_for_matched_subscribers(self.node, list(self.pubs.values()))
         for name, answer in self.answers.items():
             for wrench in (answer(msg) if answer else None) or []:
                 self.pubs[name].publish(wrench)

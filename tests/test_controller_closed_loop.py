@@ -45,7 +45,6 @@ def test_controller_node_reproduces_the_in_process_loop_bit_for_bit(ros_context,
                 "mass_uncertainty": 0.2,
                 "force_uncertainty": 0.3,
                 "initial_pose": POSE,
-                "min_odom_subscribers": 2,
             },
         )
         assert client.spin_until(lambda: plant.poll() is not None, 60.0), plant.last_lines()

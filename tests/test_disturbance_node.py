@@ -24,7 +24,7 @@ def test_disturbance_node_answers_each_step_with_the_loads_of_that_state(ros_con
         assert client.wait_for_talkers()
         plant = start_node(
             "plant",
-            {"dt": 0.05, "duration": 3.0, "required_inputs": ["disturbance"], "min_odom_subscribers": 2},
+            {"dt": 0.05, "duration": 3.0, "required_inputs": ["disturbance"], "observers": 1},
         )
         assert client.spin_until(lambda: plant.poll() is not None, 60.0), plant.last_lines()
         assert plant.wait(5.0) == 0, plant.last_lines()

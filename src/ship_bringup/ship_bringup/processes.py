@@ -9,11 +9,11 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import os
+import random
 import signal
 import socket
 import subprocess
 import sys
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -62,7 +62,9 @@ class DomainLock:
 
 
 def _candidate_domains() -> list[int]:
-    start = 1 + os.getpid() % (_MAX_DOMAIN - 1)  # spread simultaneous runs apart
+    # a random start spreads simultaneous runs apart, and keeps consecutive runs of one
+    # process off the domain its last run used (DDS state of exited participants lingers)
+    start = random.randrange(1, _MAX_DOMAIN)
     return [1 + (start - 1 + i) % (_MAX_DOMAIN - 1) for i in range(_MAX_DOMAIN - 1)]
 
 
@@ -166,9 +168,3 @@ def _ros_arg(value: object) -> str:
     if isinstance(value, float):
         return repr(value)
     return str(value)
-
-
-def wait_all(processes: list[NodeProcess], until: float) -> None:
-    """Wait (polling) until every process has exited or the monotonic time `until`."""
-    while time.monotonic() < until and any(p.poll() is None for p in processes):
-        time.sleep(0.05)

@@ -17,15 +17,15 @@ from ship_plant.interface import (
     BODY_FRAME_ID,
     CONTROL_WRENCH_TOPIC,
     DEFAULT_NAMESPACE,
-    LOCKSTEP_QOS,
+    LATEST_READER_QOS,
     NS_PER_S,
     ODOM_TOPIC,
+    WRITER_QOS,
     declare,
     make_wrench,
     run_node,
     stamp_to_ns,
     state_from_odometry,
-    wait_for_matched_subscribers,
 )
 from ship_plant.vessel import load_vessel
 
@@ -106,26 +106,22 @@ class ControllerNode(Node):
             )
         self.controller = ConstrainedMotionController(nominal, self.compiled, compensator)
 
-        self.wrench_pub = self.create_publisher(WrenchStamped, CONTROL_WRENCH_TOPIC, LOCKSTEP_QOS)
-        self.qc_pub = self.create_publisher(WrenchStamped, CONSTRAINT_WRENCH_TOPIC, LOCKSTEP_QOS)
-        self.qu_pub = self.create_publisher(WrenchStamped, UNCERTAINTY_WRENCH_TOPIC, LOCKSTEP_QOS)
-        self.errors_pub = self.create_publisher(Float64MultiArray, CONSTRAINT_ERRORS_TOPIC, LOCKSTEP_QOS)
+        self.wrench_pub = self.create_publisher(WrenchStamped, CONTROL_WRENCH_TOPIC, WRITER_QOS)
+        self.qc_pub = self.create_publisher(WrenchStamped, CONSTRAINT_WRENCH_TOPIC, WRITER_QOS)
+        self.qu_pub = self.create_publisher(WrenchStamped, UNCERTAINTY_WRENCH_TOPIC, WRITER_QOS)
+        self.errors_pub = self.create_publisher(Float64MultiArray, CONSTRAINT_ERRORS_TOPIC, WRITER_QOS)
         labels = ["stamp_s"] + [f"{n}{suffix}" for n in self.compiled.names for suffix in ("", "_rate")]
         self.errors = Float64MultiArray()
         self.errors.layout.dim = [
             MultiArrayDimension(label=",".join(labels), size=len(labels), stride=len(labels))
         ]
-        self.matched = False  # all our publishers matched with their subscribers (checked at the first odom)
-        self.create_subscription(Odometry, ODOM_TOPIC, self.on_odom, LOCKSTEP_QOS)
+        self.create_subscription(Odometry, ODOM_TOPIC, self.on_odom, LATEST_READER_QOS)
         self.get_logger().info(
             f"constraints {', '.join(f'{c.name}: {c.expression} = 0' for c in constraints)}; "
             f"Q^u {'on' if self.compensation else 'off'}"
         )
 
     def on_odom(self, msg: Odometry) -> None:
-        if not self.matched:
-            self.matched = True  # one wait, at the first odom
-            wait_for_matched_subscribers(self, [self.errors_pub, self.qc_pub, self.qu_pub, self.wrench_pub])
         x = state_from_odometry(msg)
         if not np.all(np.isfinite(x)):
             self.get_logger().warning(

@@ -16,15 +16,15 @@ from ship_plant.interface import (
     BODY_FRAME_ID,
     DEFAULT_NAMESPACE,
     DISTURBANCE_WRENCH_TOPIC,
-    LOCKSTEP_QOS,
+    LATEST_READER_QOS,
     NS_PER_S,
     ODOM_TOPIC,
+    WRITER_QOS,
     declare,
     make_wrench,
     run_node,
     stamp_to_ns,
     state_from_odometry,
-    wait_for_matched_subscribers,
 )
 from ship_plant.vessel import load_vessel
 
@@ -73,17 +73,13 @@ class DisturbanceNode(Node):
             seed=d("seed", defaults.seed, "seed of wave phases and gusts: same seed, same run", 0, 2**31 - 1),
         )
         self.loads = EnvironmentLoads(vessel, conditions)
-        self.pub = self.create_publisher(WrenchStamped, DISTURBANCE_WRENCH_TOPIC, LOCKSTEP_QOS)
-        self.wind_pub = self.create_publisher(WrenchStamped, WIND_WRENCH_TOPIC, LOCKSTEP_QOS)
-        self.wave_pub = self.create_publisher(WrenchStamped, WAVE_WRENCH_TOPIC, LOCKSTEP_QOS)
-        self.matched = False  # all our publishers matched with their subscribers (checked at the first odom)
-        self.create_subscription(Odometry, ODOM_TOPIC, self.on_odom, LOCKSTEP_QOS)
+        self.pub = self.create_publisher(WrenchStamped, DISTURBANCE_WRENCH_TOPIC, WRITER_QOS)
+        self.wind_pub = self.create_publisher(WrenchStamped, WIND_WRENCH_TOPIC, WRITER_QOS)
+        self.wave_pub = self.create_publisher(WrenchStamped, WAVE_WRENCH_TOPIC, WRITER_QOS)
+        self.create_subscription(Odometry, ODOM_TOPIC, self.on_odom, LATEST_READER_QOS)
         self.get_logger().info(f"environment: {conditions}")
 
     def on_odom(self, msg: Odometry) -> None:
-        if not self.matched:
-            self.matched = True  # one wait, at the first odom
-            wait_for_matched_subscribers(self, [self.wind_pub, self.wave_pub, self.pub])
         x = state_from_odometry(msg)
         if not np.all(np.isfinite(x)):
             self.get_logger().warning(

@@ -7,6 +7,7 @@ Topic names are relative, so the node namespace (default /ship, change it with
 from __future__ import annotations
 
 import math
+import threading
 import time
 from collections.abc import Callable
 
@@ -25,12 +26,30 @@ DISTURBANCE_WRENCH_TOPIC = "disturbance/wrench"
 WORLD_FRAME_ID = "world_ned"  # REP-103 suffix: x north, y east, z down
 BODY_FRAME_ID = "base_link_frd"  # x forward, y starboard, z down
 
-# Lockstep data: reliable and keep-all, so no step is ever dropped between the plant,
-# its clients and the recorder; volatile, so a restarted client sees only new steps.
-LOCKSTEP_QOS = QoSProfile(
+# QoS of the lockstep data.  All reliable.  Writers keep a deep history that is also
+# offered to readers that match late (transient local): a DDS reader and writer match
+# independently, and a volatile reader that matches a moment after the first message
+# would lose it.  The history also covers a recorder lagging behind.
+WRITER_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10_000,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+# Readers that need every message, those published before they matched too: the
+# plant's wrench inputs and the recorder.
+ALL_READER_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_ALL,
     reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+# Readers that answer the newest state only: the clients' odom.  In lockstep one odom is
+# outstanding at a time; a (re)started client gets the step the plant is waiting for.
+LATEST_READER_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
 
 NS_PER_S = 1_000_000_000
@@ -90,14 +109,14 @@ def wrench_rejection(msg: WrenchStamped, frame_id: str, max_abs: float) -> str |
 
 
 def spin_until(executor, done: Callable[[], bool], timeout_s: float, poll_s: float = 0.05) -> bool:
-    """Spin until done() or timeout_s of wall time has passed; True if done() became true.
+    """Spin until done(), timeout_s of wall time, or SHUTDOWN; True if done() became true.
 
     Every spin call has a timeout: executors can hang in a timeout-less spin.
     """
     deadline = time.monotonic() + timeout_s
     while not done():
         remaining = deadline - time.monotonic()
-        if remaining <= 0:
+        if remaining <= 0 or SHUTDOWN.is_set():
             return False
         executor.spin_once(timeout_sec=min(remaining, poll_s))
     return True
@@ -127,22 +146,34 @@ def declare(node, name: str, default, description: str, low=None, high=None, cho
     return value
 
 
+# Set by SIGINT or SIGTERM in a node process: every loop of the node checks it.
+SHUTDOWN = threading.Event()
+
+
 def run_node(
     make_node: Callable[[], object], name: str, body: Callable[[object, object], int] | None = None
 ) -> None:
     """The main() of every node of the graph: init, build, spin (or run body), shut down, exit.
 
     body(node, executor) returns the exit code; without it the node spins (with a
-    timeout, always) until SIGINT or SIGTERM.  A bad parameter, file or expression raised
-    while building the node is logged as fatal and exits with code 2.
+    timeout, always) until SIGINT or SIGTERM.  rclpy's own signal handlers are off: a
+    signal only sets SHUTDOWN, so the node ends in order: its loop returns, a spinning
+    node handles what is still queued (the answer to the plant's last step, the
+    recorder's backlog), every publisher waits until its subscribers acknowledged what it
+    sent, and only then the node and the context go.  A bad parameter, file or
+    expression raised while building the node is logged as fatal and exits with code 2.
     """
+    import signal
     import sys
 
     import rclpy
-    from rclpy.executors import ExternalShutdownException
+    from rclpy.duration import Duration
     from rclpy.experimental import EventsExecutor
+    from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init()
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: SHUTDOWN.set())
     executor = EventsExecutor()
     node = None
     exit_code = 0
@@ -152,10 +183,14 @@ def run_node(
         if body is not None:
             exit_code = body(node, executor)
         else:
-            while rclpy.ok():
+            while not SHUTDOWN.is_set():
                 executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+            drain(executor)
+        unacked = [
+            p.topic_name for p in node.publishers if not p.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
+        ]
+        if unacked:
+            node.get_logger().warning(f"shutting down with unacknowledged messages on {', '.join(unacked)}")
     except Exception as exc:
         logger = node.get_logger() if node is not None else rclpy.logging.get_logger(name)
         logger.fatal(f"{type(exc).__name__}: {exc}")
@@ -168,21 +203,14 @@ def run_node(
     sys.exit(exit_code)
 
 
-def wait_for_matched_subscribers(node, publishers, timeout_s: float = 5.0) -> bool:
-    """Wait until each publisher has matched every subscriber the graph knows of.
+ACK_TIMEOUT_S = 5.0  # at shutdown, per publisher
 
-    DDS matches the two ends of a topic independently; a message published to a reader
-    this writer has not matched yet is lost (volatile durability).  Clients call this
-    before their first reply, so the plant's step 0 is never lost.  The matching runs in
-    DDS threads, so no spinning is needed here.
-    """
-    deadline = time.monotonic() + timeout_s
-    while True:
-        pending = [p for p in publishers if p.get_subscription_count() < node.count_subscribers(p.topic_name)]
-        if not pending:
-            return True
-        if time.monotonic() >= deadline:
-            topics = ", ".join(p.topic_name for p in pending)
-            node.get_logger().warning(f"after {timeout_s} s, still unmatched subscribers on {topics}")
-            return False
-        time.sleep(0.001)
+
+def drain(executor, quiet_s: float = 0.2, limit_s: float = 10.0) -> None:
+    """Handle queued callbacks until none came for quiet_s (at most limit_s in all)."""
+    deadline = time.monotonic() + limit_s
+    while time.monotonic() < deadline:
+        start = time.monotonic()
+        executor.spin_once(timeout_sec=quiet_s)
+        if time.monotonic() - start >= quiet_s:  # the whole timeout passed: nothing was queued
+            return

@@ -11,7 +11,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
@@ -21,14 +20,16 @@ from rosgraph_msgs.msg import Clock
 from .dynamics import ShipModel, make_state
 from .integration import rk4_step
 from .interface import (
+    ALL_READER_QOS,
     BODY_FRAME_ID,
     CONTROL_WRENCH_TOPIC,
     DEFAULT_NAMESPACE,
     DISTURBANCE_WRENCH_TOPIC,
-    LOCKSTEP_QOS,
     NS_PER_S,
     ODOM_TOPIC,
+    SHUTDOWN,
     WORLD_FRAME_ID,
+    WRITER_QOS,
     declare,
     fill_odometry,
     ns_to_stamp,
@@ -75,7 +76,7 @@ class PlantNode(Node):
         self.timeout_policy = p["timeout_policy"]
         self.staleness_limit = p["staleness_limit"]
         self.max_abs_wrench = p["max_abs_wrench"]
-        self.min_odom_subscribers = p["min_odom_subscribers"]
+        self.observers = p["observers"]
         self.world_frame_id, self.body_frame_id = p["world_frame_id"], p["body_frame_id"]
         direction = np.radians(p["current_direction"])
         current = p["current_speed"] * np.array([np.cos(direction), np.sin(direction), 0.0])
@@ -97,11 +98,12 @@ class PlantNode(Node):
         self.required = [c for c in self.inputs.values() if c.required]
         for channel in self.inputs.values():
             channel.subscription = self.create_subscription(
-                WrenchStamped, channel.topic, lambda msg, c=channel: self._on_wrench(c, msg), LOCKSTEP_QOS
+                WrenchStamped, channel.topic, lambda msg, c=channel: self._on_wrench(c, msg), ALL_READER_QOS
             )
-        self.odom_pub = self.create_publisher(Odometry, ODOM_TOPIC, LOCKSTEP_QOS)
-        self.clock_pub = self.create_publisher(Clock, "/clock", 10)
-        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.odom_pub = self.create_publisher(Odometry, ODOM_TOPIC, WRITER_QOS)
+        # reliable with history, so a recorder gets every one; best-effort subscribers still match
+        self.clock_pub = self.create_publisher(Clock, "/clock", WRITER_QOS)
+        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", WRITER_QOS)
         self.diag_every = max(1, round(p["diagnostics_period"] * NS_PER_S / self.dt_ns))
         self.odom = Odometry()
         self.odom.header.frame_id = self.world_frame_id
@@ -142,10 +144,10 @@ class PlantNode(Node):
             "max_abs_wrench": d(
                 "max_abs_wrench", 1e8, "reject wrenches with a component beyond this, N or N m", 1.0, 1e15
             ),
-            "min_odom_subscribers": d(
-                "min_odom_subscribers",
+            "observers": d(
+                "observers",
                 0,
-                "subscribers on odom (clients and observers) to wait for before step 0",
+                "nodes that hear odom without answering (a recorder): waited for at start",
                 0,
                 100,
             ),
@@ -249,9 +251,8 @@ class PlantNode(Node):
     def wait_for_graph(self, executor) -> bool:
         """Wait until each required input is matched with a client that also hears odom.
 
-        Matched means the DDS endpoints are connected (a message cannot be lost to a
-        discovery race), not only that the graph lists them.  odom must be matched with
-        every client node and with min_odom_subscribers in all (observers: a recorder).
+        Matched means the DDS endpoints are connected, not only that the graph lists
+        them.  odom must be matched with every client node and with the observers.
         """
         odom_topic = self.resolve_topic_name(ODOM_TOPIC)
 
@@ -267,7 +268,7 @@ class PlantNode(Node):
                 clients |= talkers
                 if not talkers & listeners or c.subscription.get_publisher_count() == 0:
                     missing.append(f"no node publishes {topic} and subscribes {odom_topic}")
-            wanted = max(self.min_odom_subscribers, len(clients))
+            wanted = len(clients) + self.observers
             if self.odom_pub.get_subscription_count() < wanted:
                 missing.append(
                     f"{self.odom_pub.get_subscription_count()} of {wanted} subscribers on {odom_topic}"
@@ -283,13 +284,15 @@ class PlantNode(Node):
         return False
 
     def run_lockstep(self, executor) -> None:
-        while rclpy.ok():
+        while not SHUTDOWN.is_set():
             self.awaited_ns = self.t_ns()
             self.publish_state()
             if self.finished():
                 break
             timeout = self.startup_timeout if self.step == 0 else self.input_timeout
             spin_until(executor, self._all_inputs_arrived, timeout)
+            if SHUTDOWN.is_set():
+                break
             late = [c for c in self.required if c.stamp_ns != self.awaited_ns]
             for c in late:
                 c.missing += 1
@@ -312,7 +315,7 @@ class PlantNode(Node):
     def run_realtime(self, executor) -> None:
         dt = self.dt_ns / NS_PER_S
         next_tick = time.monotonic()
-        while rclpy.ok():
+        while not SHUTDOWN.is_set():
             self.publish_state()
             if self.finished():
                 break

@@ -1,0 +1,30 @@
+"""The topics of a run, by the node that publishes them, with their message types.
+
+Names are relative to the ship's namespace unless they start with '/'.
+"""
+
+from __future__ import annotations
+
+PUBLISHED_BY = {
+    "plant": {
+        "odom": "nav_msgs/msg/Odometry",
+        "/clock": "rosgraph_msgs/msg/Clock",
+        "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
+    },
+    "controller": {
+        "control/wrench": "geometry_msgs/msg/WrenchStamped",
+        "control/constraint_wrench": "geometry_msgs/msg/WrenchStamped",
+        "control/uncertainty_wrench": "geometry_msgs/msg/WrenchStamped",
+        "control/constraint_errors": "std_msgs/msg/Float64MultiArray",
+    },
+    "disturbance": {
+        "disturbance/wrench": "geometry_msgs/msg/WrenchStamped",
+        "disturbance/wind_wrench": "geometry_msgs/msg/WrenchStamped",
+        "disturbance/wave_wrench": "geometry_msgs/msg/WrenchStamped",
+    },
+}
+TOPIC_TYPES = {topic: msgtype for topics in PUBLISHED_BY.values() for topic, msgtype in topics.items()}
+
+
+def resolve(topic: str, namespace: str = "/ship") -> str:
+    return topic if topic.startswith("/") else f"{namespace.rstrip('/')}/{topic}"
