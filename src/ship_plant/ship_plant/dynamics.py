@@ -42,6 +42,28 @@ def coriolis_rigid_body(mass: float, r_g: Array, inertia_origin: Array, nu: Arra
     return C
 
 
+def cross(a: Array, b: Array) -> Array:
+    """a x b for one pair of 3-vectors (np.cross costs several times more for one pair)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def coriolis_rigid_body_force(mass: float, r_g: Array, inertia_origin: Array, nu: Array) -> Array:
+    """C_RB(nu) nu of coriolis_rigid_body, in cross products (the hot path)."""
+    v, w = nu[:3], nu[3:]
+    w_x_v = cross(w, v)
+    top = mass * (w_x_v - cross(w, cross(r_g, w)))
+    bottom = mass * cross(r_g, w_x_v) - cross(inertia_origin @ w, w)
+    return np.concatenate([top, bottom])
+
+
+def m2c_force(M: Array, nu: Array) -> Array:
+    """m2c(M, nu) nu in cross products, for a symmetric M (the hot path)."""
+    a = M @ nu
+    top = -cross(a[:3], nu[3:])
+    bottom = -cross(a[:3], nu[:3]) - cross(a[3:], nu[3:])
+    return np.concatenate([top, bottom])
+
+
 def damping_force(linear: Array, quadratic: Array, nu_r: Array) -> Array:
     """D(nu_r) nu_r with D = D_l + D_n(nu_r), diagonal (eqs. 11-14); magnitudes >= 0."""
     return (linear + quadratic * np.abs(nu_r)) * nu_r
@@ -87,7 +109,7 @@ class ShipModel:
         self.M = (1.0 + self.mass_uncertainty) * v.mass_matrix
         self.M_inv = np.linalg.inv(self.M)
         self._m, self._r_g, self._I_o = v.mass, v.center_of_gravity, v.inertia_origin
-        self._M_A = v.added_mass_matrix
+        self._M_A = 0.5 * (v.added_mass_matrix + v.added_mass_matrix.T)
         self._has_current = bool(np.any(self.current_ned))
 
     def model_forces(self, position: Array, R: Array, nu: Array) -> Array:
@@ -99,10 +121,10 @@ class ShipModel:
             nu_c_lin = R.T @ self.current_ned
             nu_r = nu - np.concatenate([nu_c_lin, np.zeros(3)])
             # nu_c is constant in NED, so in the body d/dt nu_c = -omega x nu_c.
-            nu_c_dot = np.concatenate([-np.cross(nu[3:], nu_c_lin), np.zeros(3)])
+            nu_c_dot = np.concatenate([-cross(nu[3:], nu_c_lin), np.zeros(3)])
             Q += self._M_A @ nu_c_dot
-        Q -= coriolis_rigid_body(self._m, self._r_g, self._I_o, nu) @ nu
-        Q -= m2c(self._M_A, nu_r) @ nu_r
+        Q -= coriolis_rigid_body_force(self._m, self._r_g, self._I_o, nu)
+        Q -= m2c_force(self._M_A, nu_r)
         Q -= damping_force(v.linear_damping, v.quadratic_damping, nu_r)
         Q -= restoring_force(v.restoring_stiffness, position[2], R)
         return Q

@@ -6,8 +6,10 @@ import pytest
 from ship_plant.dynamics import (
     ShipModel,
     coriolis_rigid_body,
+    coriolis_rigid_body_force,
     kinetic_energy,
     m2c,
+    m2c_force,
     make_state,
 )
 from ship_plant.integration import integrate_reference, rk4_step, state_to_eta
@@ -30,6 +32,17 @@ def test_coriolis_is_skew_symmetric_and_equals_m2c(seed):
     for C in (C_RB, C_A, C_RB + C_A):
         np.testing.assert_allclose(C, -C.T, atol=1e-9)
     np.testing.assert_allclose(C_RB @ nu, m2c(VESSEL.rigid_body_mass_matrix, nu) @ nu, rtol=1e-12, atol=1e-6)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_cross_product_forms_equal_the_matrix_forms(seed):
+    nu = np.random.default_rng(100 + seed).normal(0.0, 2.0, 6)
+    C_RB = coriolis_rigid_body(VESSEL.mass, VESSEL.center_of_gravity, VESSEL.inertia_origin, nu)
+    fast = coriolis_rigid_body_force(VESSEL.mass, VESSEL.center_of_gravity, VESSEL.inertia_origin, nu)
+    np.testing.assert_allclose(fast, C_RB @ nu, rtol=1e-12, atol=1e-8)
+    np.testing.assert_allclose(
+        m2c_force(VESSEL.mass_matrix, nu), m2c(VESSEL.mass_matrix, nu) @ nu, rtol=1e-12, atol=1e-8
+    )
 
 
 def test_eta_dot_equals_j_nu_against_finite_differences():
