@@ -67,15 +67,19 @@ def _run(args) -> int:
         print(f"ship-sim: {exc}", file=sys.stderr)
         return 2
     out = args.out or Path("runs") / f"{scenario.name}-{datetime.now():%Y%m%d-%H%M%S}"
-    result = run(
-        scenario,
-        out,
-        args.duration,
-        args.domain_id,
-        args.realtime,
-        args.wall_timeout,
-        progress=sys.stderr.isatty(),
-    )
+    try:
+        result = run(
+            scenario,
+            out,
+            args.duration,
+            args.domain_id,
+            args.realtime,
+            args.wall_timeout,
+            progress=sys.stderr.isatty(),
+        )
+    except ScenarioError as exc:  # found by the check before any node started
+        print(f"ship-sim: {exc}", file=sys.stderr)
+        return 2
     print(f"ship-sim: {scenario.name} on ROS_DOMAIN_ID {result.domain_id}, {result.wall_time:.1f} s wall")
     if result.real_time_factor is not None:
         print(f"ship-sim: real-time factor {result.real_time_factor:.1f}")

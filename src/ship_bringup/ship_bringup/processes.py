@@ -113,7 +113,7 @@ class NodeProcess:
         if params_file is not None:
             cmd += ["--params-file", str(params_file)]
         for key, value in (overrides or {}).items():
-            cmd += ["-p", f"{key}:={_ros_arg(value)}"]
+            cmd += ["-p", f"{key}:={ros_arg(value)}"]
         log_dir.mkdir(parents=True, exist_ok=True)
         log_path = log_dir / f"{name}.log"
         log = open(log_path, "w")  # noqa: SIM115 (closed in wait/stop)
@@ -160,11 +160,11 @@ class NodeProcess:
             return "(no log)"
 
 
-def _ros_arg(value: object) -> str:
+def ros_arg(value: object) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, (list, tuple)):
-        return "[" + ",".join(_ros_arg(v) for v in value) + "]"
+        return "[" + ",".join(ros_arg(v) for v in value) + "]"
     if isinstance(value, float):
         return repr(value)
     return str(value)

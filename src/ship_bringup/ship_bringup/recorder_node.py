@@ -50,8 +50,8 @@ def cdr_stamp_ns(raw: bytes) -> int:
 
 
 class RecorderNode(Node):
-    def __init__(self) -> None:
-        super().__init__("recorder", namespace=DEFAULT_NAMESPACE)
+    def __init__(self, **node_options) -> None:
+        super().__init__("recorder", namespace=DEFAULT_NAMESPACE, **node_options)
         d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
         output = d("output_dir", "", "folder of the bag to write (must not exist)")
         storage = d(

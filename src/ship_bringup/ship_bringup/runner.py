@@ -8,6 +8,7 @@ from pathlib import Path
 
 from .processes import DomainLock, NodeProcess
 from .scenario import Scenario
+from .validate import validate
 
 
 @dataclass
@@ -38,6 +39,7 @@ def run(
     wall_timeout: float = 600.0,
     extra_overrides: dict[str, dict[str, object]] | None = None,
     progress: bool = False,
+    on_started=None,
 ) -> RunResult:
     """Run until the plant exits, then stop the other nodes: SIGINT, SIGTERM after a timeout."""
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -60,12 +62,15 @@ def run(
     with DomainLock(domain_id) as lock:
         result = RunResult(out_dir=out_dir, domain_id=lock.domain_id)
         processes: dict[str, NodeProcess] = {}
+        validate(scenario, overrides, lock.domain_id)  # raises ScenarioError before any node starts
         monitor = ProgressMonitor(lock.domain_id, _duration(scenario, duration), show=progress)
         try:
             for name in sorted(scenario.nodes, key=START_ORDER.index):
                 processes[name] = NodeProcess.start(
                     name, scenario.path, lock.domain_id, out_dir / "logs", overrides=overrides[name]
                 )
+            if on_started is not None:  # a hook for tests: the running processes by name
+                on_started(processes)
             _supervise(processes, monitor, start + wall_timeout, result)
         except KeyboardInterrupt:
             result.failures["runner"] = "interrupted (SIGINT): nodes stopped, the bag closed"

@@ -21,6 +21,7 @@ class ControlOutput:
     uncertainty_force: Array  # Q^u (zeros when compensation is off)
     constraints: ConstraintEvaluation  # A, b, h, h_dot at the measured state
     sliding_variable: Array  # s (zeros when compensation is off)
+    singular: bool = False  # True: the attitude is too near theta = +-90 deg for Q^c
 
     @property
     def total(self) -> Array:
@@ -28,15 +29,22 @@ class ControlOutput:
 
 
 class ConstrainedMotionController:
-    """Q^c + Q^u for the nominal model, at a measured 13-state [position, quaternion, nu]."""
+    """Q^c + Q^u for the nominal model, at a measured 13-state [position, quaternion, nu].
+
+    Near theta = +-90 deg the Euler-angle rates, and with them the constraint Jacobians,
+    are singular: where |cos(theta)| < sin(singular_pitch_margin) the controller applies
+    no Q^c (Q^u goes on) and says so in ControlOutput.singular.
+    """
 
     def __init__(
         self,
         nominal: ShipModel,
         constraints: CompiledConstraints,
         compensator: UncertaintyCompensator | None = None,
+        singular_pitch_margin: float = 0.01,
     ) -> None:
         self.nominal = nominal
+        self.min_cos_theta = float(np.sin(singular_pitch_margin))
         self.constraints = constraints
         self.constraint_force = ConstraintForce(nominal.M)
         self.compensator = compensator
@@ -46,11 +54,15 @@ class ConstrainedMotionController:
         R = quaternion_to_rotation(x[3:7])
         nu = x[7:]
         Q = self.nominal.model_forces(x[:3], R, nu)
-        evaluation = self.constraints.evaluate(state_to_eta(x), nu, t)
-        Qc = self.constraint_force(evaluation.A, evaluation.b, Q)
+        eta = state_to_eta(x)
+        singular = abs(np.cos(eta[4])) < self.min_cos_theta
+        with np.errstate(all="ignore"):
+            evaluation = self.constraints.evaluate(eta, nu, t)
+        singular = singular or not (np.all(np.isfinite(evaluation.A)) and np.all(np.isfinite(evaluation.b)))
+        Qc = np.zeros(6) if singular else self.constraint_force(evaluation.A, evaluation.b, Q)
         Qu, s = np.zeros(6), np.zeros(6)
         if self.compensator is not None:
             dt = 0.0 if self._last_t is None else t - self._last_t
             Qu, s = self.compensator.step(nu, dt, self.constraint_force.M_inv @ (Q + Qc))
         self._last_t = t
-        return ControlOutput(Qc, Qu, evaluation, s)
+        return ControlOutput(Qc, Qu, evaluation, s, singular)

@@ -49,8 +49,8 @@ DEFAULT_CONSTRAINTS = {"roll": ("phi", 4.0, 4.0), "path": ("x**2 - y", 1.0, 2.0)
 
 
 class ControllerNode(Node):
-    def __init__(self) -> None:
-        super().__init__("controller", namespace=DEFAULT_NAMESPACE)
+    def __init__(self, **node_options) -> None:
+        super().__init__("controller", namespace=DEFAULT_NAMESPACE, **node_options)
         d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
         vessel_file = d("vessel_file", "", "vessel parameter file of the nominal model; empty: the catamaran")
         self.body_frame_id = d("body_frame_id", BODY_FRAME_ID, "frame id of the published wrenches (FRD)")
@@ -104,7 +104,14 @@ class ControllerNode(Node):
                 f"gain condition (eq. 40) margin 1 - n sigma ||Mbar|| - alpha0 = {margin:.4g} "
                 f"for deltaM/M = {bound}{'' if margin >= 0 else ': not met (as in the paper)'}"
             )
-        self.controller = ConstrainedMotionController(nominal, self.compiled, compensator)
+        margin = d(
+            "singular_pitch_margin",
+            0.01,
+            "rad: within this of theta = +-90 deg (Euler rates singular) no Q^c is applied",
+            1e-9,
+            0.5,
+        )
+        self.controller = ConstrainedMotionController(nominal, self.compiled, compensator, margin)
 
         self.wrench_pub = self.create_publisher(WrenchStamped, CONTROL_WRENCH_TOPIC, WRITER_QOS)
         self.qc_pub = self.create_publisher(WrenchStamped, CONSTRAINT_WRENCH_TOPIC, WRITER_QOS)
@@ -130,6 +137,11 @@ class ControllerNode(Node):
             return
         t = stamp_to_ns(msg.header.stamp) / NS_PER_S
         out = self.controller.step(x, t)
+        if out.singular:
+            self.get_logger().warning(
+                f"t = {t:.3f} s: pitch within singular_pitch_margin of +-90 deg: no Q^c",
+                throttle_duration_sec=1.0,
+            )
         stamp = msg.header.stamp
         self.errors.data = [
             t,

@@ -8,6 +8,7 @@ from ship_controller.constraints import CompiledConstraints, Constraint
 from ship_controller.control_law import ConstrainedMotionController
 from ship_controller.uncertainty_control import UncertaintyCompensator
 from ship_plant.dynamics import ShipModel, make_state
+from ship_plant.integration import rk4_step, state_to_eta
 from ship_plant.vessel import load_vessel
 
 VESSEL = load_vessel()
@@ -70,3 +71,26 @@ def test_explicit_switching_diverges_where_the_implicit_form_holds():
         except np.linalg.LinAlgError:  # the pseudo-inverse of a NaN matrix
             diverged = True
     assert diverged
+
+
+@pytest.mark.parametrize("theta", [np.pi / 2, np.pi / 2 - 1e-9, -np.pi / 2, np.pi / 2 - 0.005])
+def test_near_ninety_degrees_pitch_the_controller_drops_qc_and_stays_finite(theta):
+    compensator = UncertaintyCompensator(NOMINAL.M)
+    controller = ConstrainedMotionController(NOMINAL, CONSTRAINTS, compensator)
+    x = make_state([3.0, 9.0, 0.0, 0.1, theta, 0.2], [0.5, 0.1, 0.0, 0.05, 0.2, 0.01])
+    for k in range(3):
+        out = controller.step(x, 0.01 * k)
+        assert out.singular
+        np.testing.assert_array_equal(out.constraint_force, 0.0)
+        assert np.all(np.isfinite(out.total))
+
+
+def test_plant_integrates_through_ninety_degrees_pitch():
+    x = make_state([0, 0, 0, 0, 1.4, 0], [0, 0, 0, 0, 0.5, 0])  # pitching up at 0.5 rad/s
+    model = ShipModel(VESSEL, force_uncertainty=-1.0)  # no model forces: free rotation
+    thetas = []
+    for _ in range(200):
+        x = rk4_step(model.state_derivative, x, np.zeros(6), 0.01)
+        thetas.append(state_to_eta(x)[4])
+    assert np.all(np.isfinite(x)) and np.linalg.norm(x[3:7]) == pytest.approx(1.0)
+    assert max(thetas) == pytest.approx(np.pi / 2, abs=1e-3)  # it went over the top

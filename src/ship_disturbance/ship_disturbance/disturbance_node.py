@@ -35,8 +35,8 @@ WAVE_WRENCH_TOPIC = "disturbance/wave_wrench"
 
 
 class DisturbanceNode(Node):
-    def __init__(self) -> None:
-        super().__init__("disturbance", namespace=DEFAULT_NAMESPACE)
+    def __init__(self, **node_options) -> None:
+        super().__init__("disturbance", namespace=DEFAULT_NAMESPACE, **node_options)
         d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
         defaults = EnvironmentConditions()
         vessel = load_vessel(d("vessel_file", "", "vessel parameter file; empty: the packaged catamaran"))

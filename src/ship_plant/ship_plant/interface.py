@@ -88,7 +88,7 @@ def wrench_to_array(msg: WrenchStamped) -> Array:
 
 def make_wrench(tau: Array, stamp: Time, frame_id: str = BODY_FRAME_ID) -> WrenchStamped:
     msg = WrenchStamped()
-    msg.header.stamp = stamp
+    msg.header.stamp.sec, msg.header.stamp.nanosec = stamp.sec, stamp.nanosec  # a copy: never alias
     msg.header.frame_id = frame_id
     f, t = msg.wrench.force, msg.wrench.torque
     f.x, f.y, f.z = float(tau[0]), float(tau[1]), float(tau[2])

@@ -63,8 +63,8 @@ class InputChannel:
 
 
 class PlantNode(Node):
-    def __init__(self) -> None:
-        super().__init__("plant", namespace=DEFAULT_NAMESPACE)
+    def __init__(self, **node_options) -> None:
+        super().__init__("plant", namespace=DEFAULT_NAMESPACE, **node_options)
         p = self._declare_parameters()
         self._validate(p)
         self.dt_ns = round(p["dt"] * NS_PER_S)
@@ -277,6 +277,9 @@ class PlantNode(Node):
 
         if spin_until(executor, lambda: not unconnected(), self.startup_timeout):
             return True
+        if SHUTDOWN.is_set():
+            self.get_logger().info("shut down while waiting for the graph to connect")
+            return False
         why = "; ".join(unconnected())
         self.get_logger().error(
             f"graph not connected after startup_timeout = {self.startup_timeout} s: {why}"
@@ -340,7 +343,7 @@ def run_simulation(node: PlantNode, executor) -> int:
         node.run_realtime(executor)
     elif node.wait_for_graph(executor):
         node.run_lockstep(executor)
-    else:
+    elif not SHUTDOWN.is_set():
         exit_code = 3
     if node.stopped_reason:
         node.get_logger().error(f"stopped at t = {node.t_ns() / NS_PER_S:.3f} s: {node.stopped_reason}")
