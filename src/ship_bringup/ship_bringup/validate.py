@@ -47,7 +47,16 @@ def validate(
             extra = dict(overrides.get(node_name, {}))
             if node_name == "recorder":
                 extra["output_dir"] = str(Path(scratch) / "bag")  # the check must not write the bag
-            args = ["--ros-args", "-r", "__ns:=/ship", "--params-file", str(scenario.path)]
+            # quiet: the node processes will log all of this again
+            args = [
+                "--ros-args",
+                "--log-level",
+                "fatal",
+                "-r",
+                "__ns:=/ship",
+                "--params-file",
+                str(scenario.path),
+            ]
             for key, value in extra.items():
                 args += ["-p", f"{key}:={ros_arg(value)}"]
             context = rclpy.Context()

@@ -71,33 +71,31 @@ class ControllerNode(Node):
         self.compiled = CompiledConstraints(constraints)
         nominal = ShipModel(load_vessel(vessel_file))
 
-        compensator = None
+        # Every parameter is declared whether Q^u is on or not, so a file is checked the same way.
         self.compensation = d("compensation.enabled", True, "add Q^u (false reproduces Fig. 9)")
+        defaults = CompensationGains()
+        gains = CompensationGains(
+            n=d("compensation.n", defaults.n, "n of eq. 37: generalised coordinates", 1, 6),
+            k=d("compensation.k", defaults.k, "k of eq. 37-38, 1/s", 1e-6, 1e6),
+            sigma=d("compensation.sigma", defaults.sigma, "sigma of eq. 37", 1e-9, 1e6),
+            beta0=d("compensation.beta0", defaults.beta0, "beta0 of eq. 42-43", 0.0, 1e9),
+            gamma=d("compensation.gamma", defaults.gamma, "Gamma, bound of eq. 39, m/s^2", 0.0, 1e9),
+            alpha_c=d("compensation.alpha_c", defaults.alpha_c, "alpha_c of eq. 37", 1e-9, 1e9),
+            alpha0=d("compensation.alpha0", defaults.alpha0, "alpha0 of eq. 40", 1e-9, 1.0),
+            epsilon=d("compensation.epsilon", defaults.epsilon, "epsilon of eq. 37", 1e-12, 1e6),
+        )
+        switching = d(
+            "compensation.switching", "cube", "switching function f of G(s)", choices=SWITCHING_FUNCTIONS
+        )
+        form = d(
+            "compensation.discretisation",
+            "implicit",
+            "implicit (backward Euler, stable at 100 Hz) or explicit (the paper's, diverges)",
+            choices=DISCRETISATIONS,
+        )
+        bound = d("compensation.mass_uncertainty_bound", 0.2, "assumed |deltaM| / M for eq. 40-41", 0.0, 10.0)
+        compensator = UncertaintyCompensator(nominal.M, gains, switching, form) if self.compensation else None
         if self.compensation:
-            defaults = CompensationGains()
-            gains = CompensationGains(
-                n=d("compensation.n", defaults.n, "n of eq. 37: generalised coordinates", 1, 6),
-                k=d("compensation.k", defaults.k, "k of eq. 37-38, 1/s", 1e-6, 1e6),
-                sigma=d("compensation.sigma", defaults.sigma, "sigma of eq. 37", 1e-9, 1e6),
-                beta0=d("compensation.beta0", defaults.beta0, "beta0 of eq. 42-43", 0.0, 1e9),
-                gamma=d("compensation.gamma", defaults.gamma, "Gamma, bound of eq. 39, m/s^2", 0.0, 1e9),
-                alpha_c=d("compensation.alpha_c", defaults.alpha_c, "alpha_c of eq. 37", 1e-9, 1e9),
-                alpha0=d("compensation.alpha0", defaults.alpha0, "alpha0 of eq. 40", 1e-9, 1.0),
-                epsilon=d("compensation.epsilon", defaults.epsilon, "epsilon of eq. 37", 1e-12, 1e6),
-            )
-            switching = d(
-                "compensation.switching", "cube", "switching function f of G(s)", choices=SWITCHING_FUNCTIONS
-            )
-            form = d(
-                "compensation.discretisation",
-                "implicit",
-                "implicit (backward Euler, stable at 100 Hz) or explicit (the paper's, diverges)",
-                choices=DISCRETISATIONS,
-            )
-            bound = d(
-                "compensation.mass_uncertainty_bound", 0.2, "assumed |deltaM| / M for eq. 40-41", 0.0, 10.0
-            )
-            compensator = UncertaintyCompensator(nominal.M, gains, switching, form)
             margin = gains.gain_condition_margin(bound)
             log = self.get_logger().info if margin >= 0 else self.get_logger().warning
             log(
