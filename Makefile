@@ -39,9 +39,11 @@ bench: $(STAMP)
 	$(PY) bench/bench_lockstep.py
 	$(PY) bench/switching_forms.py
 
-# The ROS way: build the packages with colcon, inside the venv so it finds rclpy.
+# The ROS way: build the packages with colcon and run their tests with colcon test, inside
+# the venv so it finds rclpy (docker/Dockerfile runs the same scripts on ros:jazzy).
 colcon: $(STAMP)
-	cd ros2_ws && PATH=$(CURDIR)/$(VENV)/bin:$$PATH colcon build --base-paths src
+	PATH=$(CURDIR)/$(VENV)/bin:$$PATH scripts/build_workspace.sh
+	PATH=$(CURDIR)/$(VENV)/bin:$$PATH scripts/test_workspace.sh
 
 clean:
 	rm -rf $(VENV) ros2_ws/build ros2_ws/install ros2_ws/log

@@ -1,0 +1,46 @@
+"""ROS-free pieces of ship_bringup: parameter flattening, CDR stamps, settling time, scenarios."""
+
+import struct
+
+import numpy as np
+import pytest
+
+from ship_bringup.analysis import settling_time
+from ship_bringup.processes import ros_arg
+from ship_bringup.recorder_node import cdr_stamp_ns
+from ship_bringup.scenario import ScenarioError, load_scenario, packaged_scenarios
+from ship_bringup.validate import flatten
+
+
+def test_flatten_names_nested_parameters_as_ros_does():
+    assert flatten({"a": {"b": 1, "c": {"d": [1.0]}}, "e": "x"}) == {"a.b": 1, "a.c.d": [1.0], "e": "x"}
+
+
+def test_cdr_stamp_is_read_from_both_byte_orders():
+    little = bytes([0, 1, 0, 0]) + struct.pack("<iI", 12, 345)
+    big = bytes([0, 0, 0, 0]) + struct.pack(">iI", 12, 345)
+    assert cdr_stamp_ns(little) == cdr_stamp_ns(big) == 12_000_000_345
+
+
+def test_settling_time():
+    t = np.linspace(0, 10, 1001)
+    e = np.exp(-t)
+    assert settling_time(t, e, 0.02) == pytest.approx(-np.log(0.02), abs=0.011)
+    assert settling_time(t, np.ones_like(t), 0.02) is None  # a constant error never settles
+    spike = np.where(np.abs(t - 5.0) < 0.05, 1.0, 0.0)
+    assert settling_time(t, spike, 0.02) == pytest.approx(5.05, abs=0.011)
+
+
+def test_ros_arg_formats_values_for_the_command_line():
+    assert ros_arg(True) == "true" and ros_arg([1.0, 2.5]) == "[1.0,2.5]" and ros_arg(0.1) == "0.1"
+
+
+def test_scenarios_are_packaged_and_bad_ones_named(tmp_path):
+    assert {"paper_nominal", "paper_uncertain_compensated"} <= set(packaged_scenarios())
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("/**/autopilot:\n  ros__parameters: {}\n")
+    with pytest.raises(ScenarioError, match="section '/\\*\\*/autopilot': unknown node"):
+        load_scenario(str(bad))
+    bad.write_text("/**/controller:\n  ros__parameters: {}\n")
+    with pytest.raises(ScenarioError, match="has no plant section"):
+        load_scenario(str(bad))
