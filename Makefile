@@ -33,10 +33,9 @@ format: $(STAMP)
 	$(VENV)/bin/ruff format .
 	$(VENV)/bin/ruff check --fix .
 
+# The performance report (one table, every row measured in one run); the switching study.
 bench: $(STAMP)
-	$(PY) bench/bench_model.py
-	$(PY) bench/bench_controller.py
-	$(PY) bench/bench_lockstep.py
+	$(PY) bench/report.py
 	$(PY) bench/switching_forms.py
 
 # The ROS way: build the packages with colcon and run their tests with colcon test, inside

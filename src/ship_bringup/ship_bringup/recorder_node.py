@@ -107,6 +107,7 @@ class RecorderNode(Node):
             topics = ", ".join(unmatched)
             self.get_logger().warning(f"no publisher after {waited:.1f} s on {topics}: recording anyway")
         self.timer.cancel()
+        self.plant_subscribed = True
         for topic in reversed(list(PUBLISHED_BY["plant"])):  # odom last: it starts the plant
             self._record(topic)
         self.get_logger().info(f"recording {len(self.counts)} topics into {self.path}")
@@ -116,7 +117,8 @@ class RecorderNode(Node):
         total = sum(self.counts.values())
         per_topic = ", ".join(f"{t} {n}" for t, n in self.counts.items())
         # printed, not logged: at shutdown the context (and so /rosout) is already gone
-        print(f"recorder: closed {self.path}: {total} messages ({per_topic})", flush=True)
+        if self.plant_subscribed:  # not for the start-up check of a scenario
+            print(f"recorder: closed {self.path}: {total} messages ({per_topic})", flush=True)
         super().destroy_node()
 
 

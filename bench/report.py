@@ -1,0 +1,179 @@
+"""The performance report: every row measured in this one run, side by side (make bench).
+
+Rows: model and RK4 step; control step and its naive formulation; the whole graph's
+lockstep real-time factor beside a bare two-process rclpy ping-pong; recorder throughput
+without loss; analysis time per 10,000 messages.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import signal
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+os.environ["PYTHONPATH"] = os.pathsep.join(filter(None, [str(HERE), os.environ.get("PYTHONPATH")]))
+
+import bench_controller  # noqa: E402
+import bench_lockstep  # noqa: E402
+import bench_model  # noqa: E402
+
+DT = 0.01
+
+
+def model_rows() -> list[tuple[str, str]]:
+    from ship_plant.dynamics import ShipModel, make_state
+    from ship_plant.integration import rk4_step
+    from ship_plant.vessel import load_vessel
+
+    model = ShipModel(load_vessel(), current_ned=np.array([0.3, 0.2, 0.0]))
+    x = make_state([3.095, 9.0, 0.1, 0.05, 0.02, 0.3], [1.0, 0.2, 0.05, 0.01, 0.01, 0.02])
+    tau = np.array([2e4, 1e3, 0, 0, 0, 1e3])
+    evaluation = bench_model.per_call_us(lambda: model.state_derivative(x, tau), 20000)
+    step = bench_model.per_call_us(lambda: rk4_step(model.state_derivative, x, tau, DT), 5000)
+    return [("model evaluation (state derivative)", f"{evaluation:.1f} µs"), ("RK4 step", f"{step:.1f} µs")]
+
+
+def control_rows() -> list[tuple[str, str]]:
+    from ship_controller.constraints import CompiledConstraints
+    from ship_controller.control_law import ConstrainedMotionController
+    from ship_controller.uncertainty_control import UncertaintyCompensator
+    from ship_plant.dynamics import ShipModel, make_state
+    from ship_plant.vessel import load_vessel
+
+    nominal = ShipModel(load_vessel())
+    rng = np.random.default_rng(0)
+    states = [
+        make_state([3 + rng.normal(), 9 + rng.normal(), 0, 0.01, 0.01, 0.1], rng.normal(0, 0.1, 6))
+        for _ in range(200)
+    ]
+    constraints = CompiledConstraints(bench_controller.CONSTRAINTS)
+    fast = ConstrainedMotionController(nominal, constraints, UncertaintyCompensator(nominal.M))
+    naive = bench_controller.NaiveController(nominal)
+    fast_us = bench_controller.time_steps(lambda x, t: fast.step(x, t).total, states * 10, DT)
+    naive_us = bench_controller.time_steps(naive.step, states, DT)
+    return [
+        ("control step Q^c + Q^u (compiled)", f"{fast_us:.1f} µs"),
+        (
+            "same step, naive (sympy subs, sqrtm each call)",
+            f"{naive_us:.0f} µs ({naive_us / fast_us:.0f}x slower)",
+        ),
+    ]
+
+
+def graph_rows(out: Path) -> tuple[list[tuple[str, str]], Path]:
+    from ship_bringup.processes import DomainLock
+    from ship_bringup.runner import run
+    from ship_bringup.scenario import load_scenario
+
+    with DomainLock() as lock:
+        pingpong = bench_lockstep.measure(lock.domain_id, ["bench_lockstep_echo"], answer_disturbance=False)
+    result = run(load_scenario("paper_uncertain_compensated"), out / "graph", duration=30.0)
+    if not result.ok:
+        raise SystemExit(f"the graph run failed: {result.failures}")
+    steps_per_s = result.real_time_factor / DT
+    return [
+        ("bare rclpy ping-pong, two processes", f"{pingpong:.0f} round trips/s"),
+        (
+            "whole graph in lockstep (plant, controller, disturbance, recorder)",
+            f"{steps_per_s:.0f} steps/s = {result.real_time_factor:.1f}x real time at dt = {DT} s",
+        ),
+        ("ratio graph / ping-pong", f"{steps_per_s / pingpong:.2f}"),
+    ], out / "graph" / "bag"
+
+
+def recorder_rows(out: Path, messages: int = 10_000) -> list[tuple[str, str]]:
+    import rclpy
+    from rclpy.duration import Duration
+    from rosbags.highlevel import AnyReader
+
+    from ship_bringup.processes import DomainLock, NodeProcess
+    from ship_plant.interface import CONTROL_WRENCH_TOPIC, WRITER_QOS, make_wrench, ns_to_stamp
+
+    with DomainLock() as lock:
+        params = out / "recorder.yaml"
+        params.write_text(
+            "/**/recorder:\n  ros__parameters:\n    clients: [controller]\n"
+            f"    output_dir: {out / 'recorder_bag'}\n"
+        )
+        recorder = NodeProcess.start("recorder", params, lock.domain_id, out / "logs")
+        context = rclpy.Context()
+        rclpy.init(context=context, domain_id=lock.domain_id)
+        node = rclpy.create_node("blaster", namespace="/ship", context=context)
+        from geometry_msgs.msg import WrenchStamped
+
+        pub = node.create_publisher(WrenchStamped, CONTROL_WRENCH_TOPIC, WRITER_QOS)
+        deadline = time.monotonic() + 30
+        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        time.sleep(0.5)
+        tau = np.arange(6.0)
+        start = time.perf_counter()
+        for k in range(messages):
+            pub.publish(make_wrench(tau, ns_to_stamp(k * 10_000_000)))
+        acked = pub.wait_for_all_acked(Duration(seconds=60))
+        elapsed = time.perf_counter() - start
+        recorder.popen.send_signal(signal.SIGINT)
+        recorder.wait(30)
+        node.destroy_node()
+        context.try_shutdown()
+    with AnyReader([out / "recorder_bag"]) as reader:
+        recorded = sum(c.msgcount for c in reader.connections if c.topic == "/ship/control/wrench")
+    lost = messages - recorded
+    return [
+        (
+            "recorder, a burst of 10,000 WrenchStamped",
+            f"{messages / elapsed:.0f} msg/s acknowledged, {lost} lost{'' if acked else ' (ack timeout)'}",
+        )
+    ]
+
+
+def analysis_rows(bag: Path) -> list[tuple[str, str]]:
+    from ship_bringup.analysis import metrics, plot_runs, read_bag
+
+    start = time.perf_counter()
+    run = read_bag(bag)
+    metrics(run)
+    read_s = time.perf_counter() - start
+    count = sum(run.counts.values())
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        plot_runs([run], Path(tmp))
+        plot_s = time.perf_counter() - start
+    per = 10_000 / count
+    return [
+        ("analysis: read bag + metrics", f"{read_s * per:.2f} s per 10,000 messages ({count} in the bag)"),
+        ("analysis: the six figures", f"{plot_s:.2f} s per run"),
+    ]
+
+
+def main() -> None:
+    rows: list[tuple[str, str]] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp)
+        rows += model_rows()
+        rows += control_rows()
+        graph, bag = graph_rows(out)
+        rows += graph
+        rows += recorder_rows(out)
+        rows += analysis_rows(bag)
+    print(
+        f"machine: {os.cpu_count()} cores, {platform.processor() or platform.machine()}, "
+        f"Python {platform.python_version()}"
+    )
+    width = max(len(r[0]) for r in rows)
+    print(f"| {'figure':{width}s} | value |")
+    print(f"| {'-' * width} | --- |")
+    for name, value in rows:
+        print(f"| {name:{width}s} | {value} |")
+
+
+if __name__ == "__main__":
+    main()
