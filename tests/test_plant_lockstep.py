@@ -141,3 +141,24 @@ def test_two_runs_with_the_same_inputs_are_bit_identical(start_node, client_fact
     assert runs[0][0] == runs[1][0]
     assert np.array_equal(runs[0][1], runs[1][1])
     assert len(runs[0][0]) == 41
+
+
+def test_real_time_mode_steps_on_the_wall_clock_and_zeroes_stale_wrenches(start_node, client_factory):
+    answered = []
+
+    def thrust_for_a_while(odom):  # answers 25 odometry messages, then falls silent
+        answered.append(odom.header.stamp)
+        return [make_wrench(np.array([1e4, 0, 0, 0, 0, 0]), odom.header.stamp)] if len(answered) <= 25 else []
+
+    client = client_factory(thrust_for_a_while)
+    start = time.monotonic()
+    plant = start_node(
+        "plant", plant_params(dt=0.02, duration=3.0, time_mode="realtime", staleness_limit=0.3)
+    )
+    assert run_to_end(client, plant, timeout=30.0) == 0
+    elapsed = time.monotonic() - start
+    assert 3.0 <= elapsed < 10.0  # real time: no faster than the wall clock
+    assert client.stamps_ns()[-1] == 3_000_000_000  # /clock went on without answers
+    diagnostics = client.last_diagnostics()
+    assert int(diagnostics["control_accepted"]) == 25 and int(diagnostics["control_stale"]) == 1
+    assert "older than staleness_limit = 0.3 s: using zero" in plant.last_lines(100)
