@@ -157,15 +157,24 @@ def test_missing_scenario_file_is_named(tmp_path):
         load_scenario(str(tmp_path / "nope.yaml"))
 
 
-def _odometry(bag):
+def _plain(value):
+    """A decoded rosbags message as nested tuples, so two bags compare with ==."""
+    if hasattr(value, "__dataclass_fields__"):
+        return tuple(_plain(getattr(value, f)) for f in value.__dataclass_fields__)
+    if isinstance(value, np.ndarray):
+        return tuple(value.tolist())
+    if isinstance(value, list | tuple):
+        return tuple(_plain(v) for v in value)
+    return value
+
+
+def _messages(bag):
+    """Every message of the bag, decoded (rclpy leaves CDR padding uninitialised: never compare bytes)."""
     with AnyReader([bag]) as reader:
-        connections = [c for c in reader.connections if c.topic == "/ship/odom"]
-        rows = []
-        for connection, timestamp, raw in reader.messages(connections=connections):
-            m = reader.deserialize(raw, connection.msgtype)
-            p, v = m.pose.pose.position, m.twist.twist.linear
-            rows.append((timestamp, p.x, p.y, p.z, v.x, v.y, v.z))
-    return np.array(rows)
+        return sorted(
+            (connection.topic, timestamp, _plain(reader.deserialize(raw, connection.msgtype)))
+            for connection, timestamp, raw in reader.messages()
+        )
 
 
 def test_two_runs_at_once_do_not_see_each_other(tmp_path):
@@ -183,7 +192,7 @@ def test_two_runs_at_once_do_not_see_each_other(tmp_path):
         t.join(120)
     assert results["a"].ok and results["b"].ok, (results["a"].failures, results["b"].failures)
     assert results["a"].domain_id != results["b"].domain_id
-    reference = _odometry(tmp_path / "alone" / "bag")
-    assert len(reference) == 301
+    reference = _messages(tmp_path / "alone" / "bag")
+    assert sum(1 for topic, _, _ in reference if topic == "/ship/odom") == 301
     for name in ("a", "b"):
-        assert np.array_equal(_odometry(tmp_path / name / "bag"), reference), name
+        assert _messages(tmp_path / name / "bag") == reference, name

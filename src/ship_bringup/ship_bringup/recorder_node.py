@@ -2,8 +2,9 @@
 
 Messages are taken raw (rclpy's CDR bytes, never deserialised) and written as they are.
 The bag time of a message is its own stamp, read from the CDR (header.stamp, or the Clock):
-simulated time, so a lockstep bag is the same whatever the wall clock did.  Messages
-without a stamp (Float64MultiArray) take the latest stamp seen.
+simulated time, so a lockstep bag is the same whatever the wall clock did.  A
+Float64MultiArray whose first label is `stamp_s` (the controller's constraint errors)
+carries its stamp in data[0]; any other message without a stamp takes the latest seen.
 
 Start-up: the topics of the other clients are subscribed first; odom and the plant's
 topics only once those are matched with their publishers, because the plant starts
@@ -89,10 +90,19 @@ class RecorderNode(Node):
         stamped = msgtype in _STAMPED
         self.counts[name] = 0
 
-        def write(raw: bytes) -> None:
+        def stamp_of(raw: bytes) -> int:
             if stamped:
-                self.latest_stamp_ns = max(self.latest_stamp_ns, cdr_stamp_ns(raw))
-            self.writer.write(connection, cdr_stamp_ns(raw) if stamped else self.latest_stamp_ns, raw)
+                return cdr_stamp_ns(raw)
+            if msgtype == "std_msgs/msg/Float64MultiArray":
+                msg = self.typestore.deserialize_cdr(raw, msgtype)
+                if msg.layout.dim and msg.layout.dim[0].label.startswith("stamp_s") and len(msg.data):
+                    return round(float(msg.data[0]) * NS_PER_S)
+            return self.latest_stamp_ns
+
+        def write(raw: bytes) -> None:
+            stamp = stamp_of(raw)
+            self.latest_stamp_ns = max(self.latest_stamp_ns, stamp)
+            self.writer.write(connection, stamp, raw)
             self.counts[name] += 1
 
         # every message, those published before the match too; /clock reliable as well
