@@ -38,9 +38,10 @@ def start_node(domain_id, tmp_path):
     """start_node(name, params) runs a node process on the test's domain; all are stopped at teardown."""
     started: list[NodeProcess] = []
 
-    def start(name: str, params: dict, module: str | None = None) -> NodeProcess:
+    def start(name: str, params: dict, module: str | None = None, namespace: str = "/ship") -> NodeProcess:
         params_file = write_params(tmp_path / f"{name}_{len(started)}.yaml", {name: params})
-        process = NodeProcess.start(name, params_file, domain_id, tmp_path / "logs", module=module)
+        log_dir = tmp_path / "logs" / namespace.strip("/")
+        process = NodeProcess.start(name, params_file, domain_id, log_dir, namespace=namespace, module=module)
         started.append(process)
         return process
 

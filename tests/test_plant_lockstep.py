@@ -162,3 +162,25 @@ def test_real_time_mode_steps_on_the_wall_clock_and_zeroes_stale_wrenches(start_
     diagnostics = client.last_diagnostics()
     assert int(diagnostics["control_accepted"]) == 25 and int(diagnostics["control_stale"]) == 1
     assert "older than staleness_limit = 0.3 s: using zero" in plant.last_lines(100)
+
+
+def test_two_ships_share_one_graph_by_namespace(ros_context, start_node):
+    clients = {
+        ns: LockstepClient(ros_context, constant([force, 0, 0, 0, 0, 0]), ANSWER_ZERO, namespace=ns)
+        for ns, force in (("/ship", 1e4), ("/ship2", -1e4))
+    }
+    try:
+        plants = {ns: start_node("plant", plant_params(duration=1.0), namespace=ns) for ns in clients}
+        deadline = time.monotonic() + 30.0
+        while any(p.poll() is None for p in plants.values()) and time.monotonic() < deadline:
+            for client in clients.values():  # both answer, side by side
+                client.spin_for(0.005)
+        for client in clients.values():
+            client.spin_for(0.2)
+        assert all(p.wait(5.0) == 0 for p in plants.values())
+        for ns, client in clients.items():
+            assert len(client.odom) == 21, ns
+        assert clients["/ship"].states()[-1, 7] > 0 > clients["/ship2"].states()[-1, 7]  # each its own thrust
+    finally:
+        for client in clients.values():
+            client.close()
