@@ -339,10 +339,11 @@ class PlantNode(Node):
 def run_simulation(node: PlantNode, executor) -> int:
     """The plant's own loop; its exit code: 0 done, 3 graph not connected, 4 stopped by policy."""
     exit_code = 0
-    if node.mode == "realtime":
-        node.run_realtime(executor)
-    elif node.wait_for_graph(executor):
-        node.run_lockstep(executor)
+    if node.wait_for_graph(executor):  # both modes start once the clients are connected
+        if node.mode == "realtime":
+            node.run_realtime(executor)
+        else:
+            node.run_lockstep(executor)
     elif not SHUTDOWN.is_set():
         exit_code = 3
     if node.stopped_reason:
