@@ -123,6 +123,7 @@ class ProgressMonitor:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.sim_time = 0.0
+        self.last_wall = 0.0  # monotonic time the latest /clock arrived
         self.first: tuple[float, float] | None = None  # (wall, sim) at the first /clock
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
         self.node.create_subscription(Clock, "/clock", self._on_clock, qos)
@@ -130,13 +131,15 @@ class ProgressMonitor:
 
     def _on_clock(self, msg) -> None:
         self.sim_time = msg.clock.sec + msg.clock.nanosec * 1e-9
+        self.last_wall = time.monotonic()
         if self.first is None:
-            self.first = (time.monotonic(), self.sim_time)
+            self.first = (self.last_wall, self.sim_time)
 
     def rate(self) -> float | None:
-        if self.first is None or time.monotonic() - self.first[0] < 1e-3:
+        """Simulated over wall time between the first and the latest /clock (not start-up, not shut-down)."""
+        if self.first is None or self.last_wall - self.first[0] < 1e-3:
             return None
-        return (self.sim_time - self.first[1]) / (time.monotonic() - self.first[0])
+        return (self.sim_time - self.first[1]) / (self.last_wall - self.first[0])
 
     def poll(self, timeout: float) -> None:
         end = time.monotonic() + timeout
