@@ -69,8 +69,8 @@ def run(
                 processes[name] = NodeProcess.start(
                     name, scenario.path, lock.domain_id, out_dir / "logs", overrides=overrides[name]
                 )
-            if on_started is not None:  # a hook for tests: the running processes by name
-                on_started(processes)
+            if on_started is not None:  # a hook for tests: the running processes by name, the domain
+                on_started(processes, lock.domain_id)
             _supervise(processes, monitor, start + wall_timeout, result)
         except KeyboardInterrupt:
             result.failures["runner"] = "interrupted (SIGINT): nodes stopped, the bag closed"
