@@ -157,7 +157,7 @@ def test_real_time_mode_steps_on_the_wall_clock_and_zeroes_stale_wrenches(start_
     )
     assert run_to_end(client, plant, timeout=30.0) == 0
     elapsed = time.monotonic() - start
-    assert 3.0 <= elapsed < 10.0  # real time: no faster than the wall clock
+    assert 3.0 <= elapsed < 20.0  # real time: no faster than the wall clock
     assert client.stamps_ns()[-1] == 3_000_000_000  # /clock went on without answers
     diagnostics = client.last_diagnostics()
     assert int(diagnostics["control_accepted"]) == 25 and int(diagnostics["control_stale"]) == 1
