@@ -7,15 +7,22 @@ Topic names are relative, so the node namespace (default /ship, change it with
 from __future__ import annotations
 
 import math
+import signal
+import sys
 import threading
 import time
 from collections.abc import Callable
 
 import numpy as np
+import rclpy
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.duration import Duration
+from rclpy.experimental import EventsExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 from .kinematics import Array
 
@@ -128,8 +135,6 @@ def declare(node, name: str, default, description: str, low=None, high=None, cho
     A value out of range or of the wrong type raises here, at start-up, naming the
     parameter; choices are checked the same way for string parameters.
     """
-    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-
     descriptor = ParameterDescriptor(description=description)
     if low is not None:
         if isinstance(default, float):
@@ -163,14 +168,6 @@ def run_node(
     sent, and only then the node and the context go.  A bad parameter, file or
     expression raised while building the node is logged as fatal and exits with code 2.
     """
-    import signal
-    import sys
-
-    import rclpy
-    from rclpy.duration import Duration
-    from rclpy.experimental import EventsExecutor
-    from rclpy.signals import SignalHandlerOptions
-
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: SHUTDOWN.set())
