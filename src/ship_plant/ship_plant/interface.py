@@ -103,11 +103,10 @@ def make_wrench(tau: Array, stamp: Time, frame_id: str = BODY_FRAME_ID) -> Wrenc
     return msg
 
 
-def wrench_rejection(msg: WrenchStamped, frame_id: str, max_abs: float) -> str | None:
-    """Why a wrench must not be applied, or None if it is good."""
+def wrench_rejection(msg: WrenchStamped, values: Array, frame_id: str, max_abs: float) -> str | None:
+    """Why a wrench (values = wrench_to_array(msg)) must not be applied, or None if it is good."""
     if msg.header.frame_id != frame_id:
         return f"frame_id '{msg.header.frame_id}' is not '{frame_id}'"
-    values = wrench_to_array(msg)
     if not all(math.isfinite(v) for v in values):
         return "non-finite component (NaN or Inf)"
     if np.max(np.abs(values)) > max_abs:

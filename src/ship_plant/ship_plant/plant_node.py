@@ -192,7 +192,8 @@ class PlantNode(Node):
 
     # --- inputs ---------------------------------------------------------------------------
     def _on_wrench(self, channel: InputChannel, msg: WrenchStamped) -> None:
-        reason = wrench_rejection(msg, self.body_frame_id, self.max_abs_wrench)
+        values = wrench_to_array(msg)
+        reason = wrench_rejection(msg, values, self.body_frame_id, self.max_abs_wrench)
         stamp_ns = stamp_to_ns(msg.header.stamp)
         if reason is None and self.mode == "lockstep" and stamp_ns != self.awaited_ns:
             reason = f"stamp {stamp_ns * 1e-9:.9f} s is not the awaited step {self.awaited_ns * 1e-9:.9f} s"
@@ -202,7 +203,7 @@ class PlantNode(Node):
                 f"rejected wrench on {self.resolve_topic_name(channel.topic)}: {reason}"
             )
             return
-        channel.wrench = wrench_to_array(msg)
+        channel.wrench = values
         channel.stamp_ns = stamp_ns
         channel.received_wall = time.monotonic()
         channel.accepted += 1
