@@ -410,6 +410,6 @@ def test_node_option_runs_a_program_of_the_users_as_the_controller(tmp_path):
     with Reader(out / "bag") as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
     assert counts["/ship/odom"] == 201 and counts["/ship/control/wrench"] == 201, counts
-    assert counts.get("/ship/control/constraint_errors", 0) == 0  # the stand-in publishes none
+    assert counts.get("/ship/control/analysis", 0) == 0  # the stand-in publishes none
     assert took < 90
     assert json.loads((out / "metrics.json").read_text())["control/wrench_norm"]["peak"] == 0.0

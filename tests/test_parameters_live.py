@@ -51,7 +51,7 @@ def answer(client, node, publisher, heard, k: int) -> np.ndarray:
 def test_wind_speed_takes_effect_and_wave_height_is_read_only(probe, start_node):
     node, client = probe
     odom = node.create_publisher(Odometry, "odom", 10)
-    heard = client.listen("disturbance/wind_wrench")
+    heard = client.listen("disturbance/wrench")  # waves off: the wind wrench alone
     disturbance = start_node(
         "disturbance",
         {"wind": {"speed": 10.0, "direction": 90.0, "gust_std": 0.0}, "waves": {"mode": "none"}},

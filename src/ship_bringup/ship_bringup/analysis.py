@@ -11,6 +11,14 @@ step (2^31 s), wrong frame ids, second answers to a step.  read_bag keeps
   stamped at a step, and per topic only the first of a step (the plant applies the
   first valid wrench of a step; later ones are duplicates);
 - constraint errors that are finite, stamped (data[0]) at a step, the first per step;
+- the analysis messages (control/analysis: Q^c, Q^u, the constraint errors; disturbance/
+  analysis: wind, waves; one std_msgs/Float64MultiArray per node and step, labelled in
+  layout.dim[0].label) under the same rules: finite, at a step, the first per step, every
+  wrench component within max_abs_wrench, the labels of the topic's first message.  Their
+  wrench parts ({part}_fx .. {part}_mz) become the series `control/constraint_wrench`,
+  `control/uncertainty_wrench`, `disturbance/wind_wrench`, `disturbance/wave_wrench` (the
+  names of the topics they were published on before), the rest the constraint errors.
+  Bags of the older topics are read as before;
 
 and counts the rest per topic and reason in RunData.skipped (metrics.json "skipped").
 
@@ -37,6 +45,25 @@ from rosbags.typesys import Stores, get_typestore
 
 NS_PER_S = 1e9
 MAX_ABS_WRENCH = 1e8  # N, N m: the plant's default max_abs_wrench (ship_plant.plant_node)
+ANALYSIS_SUFFIX = "/analysis"  # control/analysis, disturbance/analysis
+WRENCH_LABELS = ("fx", "fy", "fz", "mx", "my", "mz")  # a wrench part's labels: {part}_fx, ...
+
+
+def analysis_columns(labels: list[str]) -> tuple[list[tuple[str, int]], list[int]]:
+    """The wrench parts [(part, first column)] and the other columns of an analysis message's labels
+    (after stamp_s): six consecutive labels {part}_fx .. {part}_mz are a wrench part."""
+    parts: list[tuple[str, int]] = []
+    rest: list[int] = []
+    i = 0
+    while i < len(labels):
+        part = labels[i][: -len("_fx")] if labels[i].endswith("_fx") else None
+        if part and labels[i : i + 6] == [f"{part}_{c}" for c in WRENCH_LABELS]:
+            parts.append((part, i))
+            i += 6
+        else:
+            rest.append(i)
+            i += 1
+    return parts, rest
 
 
 @dataclass
@@ -84,6 +111,7 @@ def read_bag(bag: Path, name: str | None = None, max_abs_wrench: float = MAX_ABS
     typestore = get_typestore(Stores.ROS2_JAZZY)
     odom: list[tuple[str, int, tuple[str, str], list[float]]] = []
     errors: list[tuple[str, float, list[str], np.ndarray]] = []
+    analysis: list[tuple[str, float, list[str], np.ndarray]] = []
     wrench_msgs: list[tuple[str, object, np.ndarray]] = []
     counts: dict[str, int] = {}
     skipped: dict[str, Counter] = {}
@@ -98,7 +126,8 @@ def read_bag(bag: Path, name: str | None = None, max_abs_wrench: float = MAX_ABS
         wanted = [
             c
             for c in reader.connections
-            if c.topic.endswith(("/odom", "wrench", "constraint_errors")) or c.topic == "/diagnostics"
+            if c.topic.endswith(("/odom", "wrench", "constraint_errors", ANALYSIS_SUFFIX))
+            or c.topic == "/diagnostics"
         ]
         for connection, _, raw in reader.messages(connections=wanted):
             msg = reader.deserialize(raw, connection.msgtype)
@@ -118,6 +147,13 @@ def read_bag(bag: Path, name: str | None = None, max_abs_wrench: float = MAX_ABS
                     continue
                 labels = msg.layout.dim[0].label.split(",")[1:]
                 errors.append((topic, float(msg.data[0]), labels, np.asarray(msg.data[1:], dtype=float)))
+            elif topic.endswith(ANALYSIS_SUFFIX):
+                labels = msg.layout.dim[0].label.split(",") if msg.layout.dim else []
+                if not labels or labels[0] != "stamp_s" or len(labels) != len(msg.data):
+                    skip(topic, "malformed")
+                    continue
+                values = np.asarray(msg.data[1:], dtype=float)
+                analysis.append((topic, float(msg.data[0]), labels[1:], values))
             else:
                 f, tq = msg.wrench.force, msg.wrench.torque
                 wrench_msgs.append((topic, msg, np.array([f.x, f.y, f.z, tq.x, tq.y, tq.z])))
@@ -172,6 +208,34 @@ def read_bag(bag: Path, name: str | None = None, max_abs_wrench: float = MAX_ABS
             labels = these_labels
             err_t.append(stamp / NS_PER_S)
             err_v.append(values)
+
+    first_labels: dict[str, list[str]] = {}
+    for topic, stamp_s, these_labels, values in analysis:
+        stamp = round(stamp_s * NS_PER_S) if math.isfinite(stamp_s) else None
+        parts, rest = analysis_columns(these_labels)
+        if stamp is None or not np.all(np.isfinite(values)):
+            skip(topic, "non_finite")
+        elif any(np.any(np.abs(values[i : i + 6]) > max_abs_wrench) for _, i in parts):
+            skip(topic, "beyond_max_abs_wrench")
+        elif stamp not in steps:
+            skip(topic, "no_matching_step")
+        elif (topic, stamp) in taken:
+            skip(topic, "duplicate")
+        elif first_labels.setdefault(topic, these_labels) != these_labels or (
+            rest and labels and [these_labels[i] for i in rest] != labels
+        ):
+            skip(topic, "malformed")
+        else:
+            taken.add((topic, stamp))
+            node = topic.split("/", 2)[-1].rsplit("/", 1)[0]  # /ship/control/analysis -> control
+            for part, i in parts:
+                times, rows = wrench.setdefault(f"{node}/{part}_wrench", ([], []))
+                times.append(stamp / NS_PER_S)
+                rows.append(values[i : i + 6])
+            if rest:
+                labels = [these_labels[i] for i in rest]
+                err_t.append(stamp / NS_PER_S)
+                err_v.append(values[rest])
 
     def series(t, v) -> Series:
         order = np.argsort(t, kind="stable")

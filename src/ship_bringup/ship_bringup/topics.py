@@ -13,14 +13,13 @@ PUBLISHED_BY = {
     },
     "controller": {
         "control/wrench": "geometry_msgs/msg/WrenchStamped",
-        "control/constraint_wrench": "geometry_msgs/msg/WrenchStamped",
-        "control/uncertainty_wrench": "geometry_msgs/msg/WrenchStamped",
-        "control/constraint_errors": "std_msgs/msg/Float64MultiArray",
+        # Q^c, Q^u and the constraint errors in one message per step (controller_node)
+        "control/analysis": "std_msgs/msg/Float64MultiArray",
     },
     "disturbance": {
         "disturbance/wrench": "geometry_msgs/msg/WrenchStamped",
-        "disturbance/wind_wrench": "geometry_msgs/msg/WrenchStamped",
-        "disturbance/wave_wrench": "geometry_msgs/msg/WrenchStamped",
+        # the wind and wave wrenches in one message per step (disturbance_node)
+        "disturbance/analysis": "std_msgs/msg/Float64MultiArray",
     },
 }
 # Only the plant may publish these: the recorder writes them only while it is their sole publisher.

@@ -24,19 +24,19 @@ STEPS = 300
 DT_NS = 10_000_000  # 0.01 s
 BIG_NS = (2**31 - 1) * 1_000_000_000  # the largest stamp an int32 sec holds, about 2.1e9 s
 ODOM, CONTROL, DISTURBANCE = "/ship/odom", "/ship/control/wrench", "/ship/disturbance/wrench"
-QC, QU, ERRORS = (
-    "/ship/control/constraint_wrench",
-    "/ship/control/uncertainty_wrench",
-    "/ship/control/constraint_errors",
-)
+# the analysis parts, one message per node and step (Q^c, Q^u, constraint errors; wind, waves)
+ANALYSIS, ENVIRONMENT = "/ship/control/analysis", "/ship/disturbance/analysis"
 TYPES = {
     ODOM: "nav_msgs/msg/Odometry",
     CONTROL: "geometry_msgs/msg/WrenchStamped",
-    QC: "geometry_msgs/msg/WrenchStamped",
-    QU: "geometry_msgs/msg/WrenchStamped",
-    ERRORS: "std_msgs/msg/Float64MultiArray",
+    ANALYSIS: "std_msgs/msg/Float64MultiArray",
     DISTURBANCE: "geometry_msgs/msg/WrenchStamped",
+    ENVIRONMENT: "std_msgs/msg/Float64MultiArray",
 }
+AXES = ("fx", "fy", "fz", "mx", "my", "mz")
+CONTROLLER_LABELS = ["stamp_s", *(f"{p}_{c}" for p in ("constraint", "uncertainty") for c in AXES)]
+CONTROLLER_LABELS += ["roll", "roll_rate", "path", "path_rate"]
+DISTURBANCE_LABELS = ["stamp_s", *(f"{p}_{c}" for p in ("wind", "wave") for c in AXES)]
 
 
 def header(stamp_ns: int, frame_id: str):
@@ -70,11 +70,24 @@ def wrench(stamp_ns: int, values, frame_id: str = "base_link_frd") -> bytes:
     return bytes(TS.serialize_cdr(msg, "geometry_msgs/msg/WrenchStamped"))
 
 
-def errors(stamp_s: float, values) -> bytes:
-    labels = "stamp_s,roll,roll_rate,path,path_rate"
-    layout = T["std_msgs/msg/MultiArrayLayout"]([T["std_msgs/msg/MultiArrayDimension"](labels, 5, 5)], 0)
-    msg = T["std_msgs/msg/Float64MultiArray"](layout, np.array([stamp_s, *values], dtype=float))
-    return bytes(TS.serialize_cdr(msg, TYPES[ERRORS]))
+def multiarray(labels: list[str], values) -> bytes:
+    n = len(labels)
+    dim = T["std_msgs/msg/MultiArrayDimension"](",".join(labels), n, n)
+    msg = T["std_msgs/msg/Float64MultiArray"](
+        T["std_msgs/msg/MultiArrayLayout"]([dim], 0), np.array(values, dtype=float)
+    )
+    return bytes(TS.serialize_cdr(msg, "std_msgs/msg/Float64MultiArray"))
+
+
+def analysis(stamp_s: float, qc, qu, errors) -> bytes:
+    return multiarray(CONTROLLER_LABELS, [stamp_s, *qc, *qu, *errors])
+
+
+def environment(stamp_s: float, wind, wave) -> bytes:
+    return multiarray(DISTURBANCE_LABELS, [stamp_s, *wind, *wave])
+
+
+ZERO = np.zeros(6)
 
 
 def good(k: int) -> dict[str, bytes]:
@@ -83,12 +96,14 @@ def good(k: int) -> dict[str, bytes]:
     return {
         ODOM: odom(t, k),
         CONTROL: wrench(t, base + 7.0),
-        QC: wrench(t, base),
-        QU: wrench(t, np.full(6, 7.0)),
-        ERRORS: errors(
-            k * 0.01, [0.1 * math.exp(-k / 50), -0.002 * math.exp(-k / 50), math.exp(-k / 80), -0.01]
+        ANALYSIS: analysis(
+            k * 0.01,
+            base,
+            np.full(6, 7.0),
+            [0.1 * math.exp(-k / 50), -0.002 * math.exp(-k / 50), math.exp(-k / 80), -0.01],
         ),
         DISTURBANCE: wrench(t, -0.1 * base),
+        ENVIRONMENT: environment(k * 0.01, -0.03 * base, -0.07 * base),
     }
 
 
@@ -101,14 +116,17 @@ def pollution() -> tuple[dict[int, list], dict[int, list], dict[str, dict[str, i
         12: [(CONTROL, 12 * DT_NS, wrench(12 * DT_NS, [1e300, 0, 0, 0, 0, 0]))],
         14: [(CONTROL, 14 * DT_NS, wrench(14 * DT_NS, [1e8 * 1.5, 0, 0, 0, 0, 0]))],  # 1.5e8 N > 1e8 N
         20: [(CONTROL, 20 * DT_NS, wrench(20 * DT_NS, [1.0] * 6, frame_id="world_ned"))],
-        30: [(ERRORS, 30 * DT_NS, errors(0.30, [math.nan, 0, 0, 0]))],
+        30: [(ANALYSIS, 30 * DT_NS, analysis(0.30, ZERO, ZERO, [math.nan, 0, 0, 0]))],
+        50: [(ENVIRONMENT, 50 * DT_NS, environment(0.50, [2e8, 0, 0, 0, 0, 0], ZERO))],  # 2e8 N > 1e8 N
+        60: [(ENVIRONMENT, 60 * DT_NS, multiarray(DISTURBANCE_LABELS[:7], [0.60, *ZERO]))],  # not the labels
+        61: [(ENVIRONMENT, 61 * DT_NS, multiarray(DISTURBANCE_LABELS, [0.61, *ZERO]))],  # data too short
     }
     after = {
         7: [
             (CONTROL, 7 * DT_NS, wrench(7 * DT_NS, [5e7] * 6)),
             (DISTURBANCE, 7 * DT_NS, wrench(7 * DT_NS, [1.0] * 6)),
         ],
-        8: [(ERRORS, 8 * DT_NS, errors(0.08, [5.0, 5.0, 5.0, 5.0]))],
+        8: [(ANALYSIS, 8 * DT_NS, analysis(0.08, ZERO, ZERO, [5.0, 5.0, 5.0, 5.0]))],
         40: [
             (CONTROL, 40 * DT_NS + 5_000_000, wrench(40 * DT_NS + 5_000_000, [1.0] * 6)),  # between steps
             (CONTROL, 40 * DT_NS, wrench(40 * DT_NS + 1, [1.0] * 6)),  # 1 ns off
@@ -116,12 +134,12 @@ def pollution() -> tuple[dict[int, list], dict[int, list], dict[str, dict[str, i
             (ODOM, 40 * DT_NS + 5_000_000, odom(40 * DT_NS + 5_000_000, 40.5, nan=True)),
             (ODOM, 40 * DT_NS, odom(40 * DT_NS, 77)),  # a second odometry of step 40
             (ODOM, 41 * DT_NS - 1, odom(41 * DT_NS - 1, 40.9, frames=("map", "base_link_frd"))),
-            (ERRORS, 40 * DT_NS + 5_000_000, errors(0.405, [1.0, 1.0, 1.0, 1.0])),
+            (ANALYSIS, 40 * DT_NS + 5_000_000, analysis(0.405, ZERO, ZERO, [1.0, 1.0, 1.0, 1.0])),
         ],
         STEPS - 1: [
             (CONTROL, BIG_NS, wrench(BIG_NS, [1.0] * 6)),
             (DISTURBANCE, BIG_NS, wrench(BIG_NS, [1.0] * 6)),
-            (QU, BIG_NS, wrench(BIG_NS, [math.nan] * 6)),
+            (ANALYSIS, BIG_NS, analysis(BIG_NS / 1e9, ZERO, [math.nan] * 6, [0.0] * 4)),
         ],
     }
     skipped = {
@@ -133,9 +151,9 @@ def pollution() -> tuple[dict[int, list], dict[int, list], dict[str, dict[str, i
             "wrong_frame_id": 2,
         },
         DISTURBANCE: {"duplicate": 1, "no_matching_step": 1},
-        QU: {"non_finite": 1},
         ODOM: {"duplicate": 1, "non_finite": 2, "wrong_frame_id": 1},
-        ERRORS: {"duplicate": 1, "no_matching_step": 1, "non_finite": 1},
+        ANALYSIS: {"duplicate": 1, "no_matching_step": 1, "non_finite": 2},
+        ENVIRONMENT: {"beyond_max_abs_wrench": 1, "malformed": 2},
     }
     return before, after, skipped
 
@@ -227,3 +245,55 @@ def test_figures_of_a_polluted_bag_have_the_run_time_axis(bags, tmp_path):
         plt.Figure.savefig = original
     assert len(written) >= 5
     assert seen and max(seen) < 2 * last  # s: no axis out to 2.1e9 s
+
+
+def test_analysis_messages_are_read_into_the_wrench_series_and_the_errors(bags):
+    run = read_bag(bags[1])
+    for key in (
+        "control/constraint_wrench",
+        "control/uncertainty_wrench",
+        "disturbance/wind_wrench",
+        "disturbance/wave_wrench",
+    ):
+        np.testing.assert_array_equal(run.wrenches[key].t, np.arange(STEPS) * DT_NS / 1e9)
+    for k in (8, 30, 50, 60):  # each after a polluted message of its step
+        base = np.array([1.0, -2.0, 3.0, -4.0, 5.0, -6.0]) * 1e3 * math.cos(0.05 * k)
+        np.testing.assert_array_equal(run.wrenches["control/constraint_wrench"].values[k], base)
+        np.testing.assert_array_equal(run.wrenches["control/uncertainty_wrench"].values[k], np.full(6, 7.0))
+        np.testing.assert_array_equal(run.wrenches["disturbance/wind_wrench"].values[k], -0.03 * base)
+        np.testing.assert_array_equal(run.wrenches["disturbance/wave_wrench"].values[k], -0.07 * base)
+        expected = [0.1 * math.exp(-k / 50), -0.002 * math.exp(-k / 50), math.exp(-k / 80), -0.01]
+        np.testing.assert_array_equal(run.constraint_errors.values[k], expected)
+    assert run.constraint_labels == ["roll", "roll_rate", "path", "path_rate"]
+
+
+def test_a_bag_of_the_older_topics_reads_as_before(tmp_path):
+    """Bags recorded before control/analysis and disturbance/analysis: one topic per part."""
+    old = {
+        "/ship/control/constraint_wrench": "geometry_msgs/msg/WrenchStamped",
+        "/ship/disturbance/wind_wrench": "geometry_msgs/msg/WrenchStamped",
+        "/ship/control/constraint_errors": "std_msgs/msg/Float64MultiArray",
+    }
+    with Writer(tmp_path / "bag", version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        connections = {
+            topic: writer.add_connection(topic, kind, typestore=TS) for topic, kind in (TYPES | old).items()
+        }
+        for k in range(STEPS):
+            t = k * DT_NS
+            messages = {
+                ODOM: odom(t, k),
+                CONTROL: wrench(t, np.full(6, 2.0)),
+                DISTURBANCE: wrench(t, np.full(6, 3.0)),
+                "/ship/control/constraint_wrench": wrench(t, np.full(6, 1.0)),
+                "/ship/disturbance/wind_wrench": wrench(t, np.full(6, 4.0)),
+                "/ship/control/constraint_errors": multiarray(
+                    ["stamp_s", "roll", "roll_rate"], [k * 0.01, 0.5, -0.5]
+                ),
+            }
+            for topic, raw in messages.items():
+                writer.write(connections[topic], t, raw)
+    run = read_bag(tmp_path / "bag")
+    assert run.skipped == {}
+    np.testing.assert_array_equal(run.wrenches["control/constraint_wrench"].values, np.ones((STEPS, 6)))
+    np.testing.assert_array_equal(run.wrenches["disturbance/wind_wrench"].values, np.full((STEPS, 6), 4.0))
+    assert run.constraint_labels == ["roll", "roll_rate"] and len(run.constraint_errors.t) == STEPS

@@ -36,7 +36,7 @@ def test_layout_names_only_topics_a_run_records():
     assert {
         "/ship/visualization/path",
         "/ship/visualization/hull",
-        "/ship/control/constraint_errors",
+        "/ship/control/analysis",
     } <= named
 
 
@@ -46,16 +46,18 @@ def test_3d_panel_follows_the_flu_body_frame():
     assert view["layers"]["grid"]["frameId"] == frames.enu_frame_id("world_ned") == "world"
 
 
-def test_plotted_constraint_errors_are_roll_and_path_in_every_shipped_scenario():
-    """data[i] of constraint_errors is labels[i] (controller: stamp_s, then each name and its rate)."""
+def test_plotted_analysis_values_are_roll_path_and_qu_in_every_shipped_scenario():
+    """data[i] of control/analysis is labels[i] (controller: stamp_s, Q^c and Q^u (6 each), then each
+    constraint's name and its rate)."""
     layout = load()
     indices = {
         int(p["value"].split("[")[1].rstrip("]"))
         for c in layout["configById"].values()
         for p in c.get("paths", [])
-        if p["value"].startswith("/ship/control/constraint_errors.data[")
+        if p["value"].startswith("/ship/control/analysis.data[")
     }
-    assert indices == {1, 2, 3, 4}
+    assert indices == {10, 13, 14, 15, 16}
+    wrench = ["fx", "fy", "fz", "mx", "my", "mz"]
     checked = 0
     for name in packaged_scenarios():
         controller = load_scenario(name).parameters.get("controller")
@@ -65,6 +67,13 @@ def test_plotted_constraint_errors_are_roll_and_path_in_every_shipped_scenario()
         names = controller["constraints"]["names"]
         if controller.get("path", {}).get("curve"):  # the path group's constraints follow the user's
             names = names + ["path", "heading", "speed"]
-        labels = ["stamp_s"] + [f"{n}{s}" for n in names for s in ("", "_rate")]
-        assert [labels[i] for i in sorted(indices)] == ["roll", "roll_rate", "path", "path_rate"], name
+        labels = ["stamp_s"] + [f"{part}_{c}" for part in ("constraint", "uncertainty") for c in wrench]
+        labels += [f"{n}{s}" for n in names for s in ("", "_rate")]
+        assert [labels[i] for i in sorted(indices)] == [
+            "uncertainty_mx",
+            "roll",
+            "roll_rate",
+            "path",
+            "path_rate",
+        ], name
     assert checked >= 4

@@ -16,33 +16,62 @@ alpha and beta included, are a runtime vector: AbstractSet) and of every kernel 
 compiled with numba's on-disk cache: the first process with a new structure derives, writes
 and compiles it (1-3 s); later ones, and sets that differ only in numbers, import it and
 load the machine code (no sympy derivation either).  Beyond MAX_GENERATED_SETS sets the oldest are pruned.
+
+CompiledConstraints.cached (what the controller node uses) goes one step further: it keys a
+small index file (set_<hash>.json in generated_dir()) on the set's text (names, expressions,
+alpha, beta, the path group's parameters) and every kernel source; a set seen before is
+loaded from that index and its generated module without importing sympy at all (sympy's
+import alone is 0.5 s, a fifth of a node's start).  sympy is imported only when something
+is parsed, derived or generated.
 """
 
 from __future__ import annotations
 
+import contextlib
 import copy
+import dataclasses
 import hashlib
 import importlib.util
+import json
 import os
 import sys
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import sympy as sp
-from sympy.printing.precedence import precedence
-from sympy.printing.pycode import PythonCodePrinter
 
 from ship_plant.kinematics import Array
 
-from .expressions import ExpressionError, parse_expression
 from .jit import KERNELS_DIGEST, generated_dir
 
-ETA = sp.symbols("x y z phi theta psi", real=True)
-NU = sp.symbols("u v w p q r", real=True)
-T = sp.Symbol("t", real=True)
-_SYMBOLS = {str(s): s for s in (*ETA, *NU, T)}
+if TYPE_CHECKING:
+    import sympy as sp
+
+_SYMBOL_NAMES = ("ETA", "NU", "T", "_SYMBOLS")
+
+
+def _define_symbols() -> tuple:
+    """(ETA, NU, T, _SYMBOLS) of this module, made at their first use (sympy imported then)."""
+    g = globals()
+    if "_SYMBOLS" in g:
+        return g["ETA"], g["NU"], g["T"], g["_SYMBOLS"]
+    import sympy as sp
+
+    eta = sp.symbols("x y z phi theta psi", real=True)
+    nu = sp.symbols("u v w p q r", real=True)
+    t = sp.Symbol("t", real=True)
+    g.update(ETA=eta, NU=nu, T=t, _SYMBOLS={str(s): s for s in (*eta, *nu, t)})
+    return eta, nu, t, g["_SYMBOLS"]
+
+
+def __getattr__(name: str):
+    """ETA (x y z phi theta psi), NU (u v w p q r), T (t): sympy symbols, made when first asked for."""
+    if name in _SYMBOL_NAMES:
+        _define_symbols()
+        return globals()[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 class ConstraintError(ValueError):
@@ -62,7 +91,10 @@ class Constraint:
 
 def symbolic_jacobian() -> sp.Matrix:
     """J(eta) of paper eq. 6 in sympy."""
-    phi, theta, psi = ETA[3:]
+    import sympy as sp
+
+    eta, _, _, _ = _define_symbols()
+    phi, theta, psi = eta[3:]
     cf, sf, ct, st, cs, ss = sp.cos(phi), sp.sin(phi), sp.cos(theta), sp.sin(theta), sp.cos(psi), sp.sin(psi)
     R = sp.Matrix(
         [
@@ -79,11 +111,14 @@ def parse_constraint(constraint: Constraint) -> sp.Expr:
     """The sympy expression of a constraint; a clear error naming it if it is not valid."""
     # Parsed from the AST against a whitelist (expressions.py): a scenario file's string is
     # never run as Python.  Functions: expressions.FUNCTIONS; constants pi and E.
+    from .expressions import ExpressionError, parse_expression
+
+    symbols = _define_symbols()[3]
     if constraint.symbolic is not None:
         expr = constraint.symbolic
     else:
         try:
-            expr = parse_expression(constraint.expression, _SYMBOLS)
+            expr = parse_expression(constraint.expression, symbols)
         except ExpressionError as exc:
             raise ConstraintError(f"constraint '{constraint.name}': {exc}") from exc
     if not (constraint.alpha >= 0 and constraint.beta >= 0):
@@ -92,13 +127,16 @@ def parse_constraint(constraint: Constraint) -> sp.Expr:
 
 
 def is_velocity_level(expr: sp.Expr) -> bool:
-    return bool(expr.free_symbols & set(NU))
+    return bool(expr.free_symbols & set(_define_symbols()[1]))
 
 
 def derive_rows(
     expr: sp.Expr, constraint: Constraint, J: sp.Matrix
 ) -> tuple[list[sp.Expr], sp.Expr, sp.Expr, sp.Expr]:
     """(A row, b, value, rate) of one constraint in sympy; rate is h_dot, or 0 for velocity-level."""
+    import sympy as sp
+
+    ETA, NU, T, _ = _define_symbols()  # noqa: N806 (the module's names)
     eta, nu = sp.Matrix(ETA), sp.Matrix(NU)
     eta_dot = J * nu
     if is_velocity_level(expr):
@@ -117,33 +155,50 @@ ROW_SIZE = 9  # one constraint's row of the kernels' output: A (6), b, value, ra
 R_B, R_VALUE, R_RATE = 6, 7, 8
 
 
-class _KernelPrinter(PythonCodePrinter):
-    """Python (math module) source that numba compiles.
+def _kernel_printer():
+    """The _KernelPrinter class (defined at first use: it subclasses sympy's printer)."""
+    global _KernelPrinter
+    if _KernelPrinter is None:
+        _KernelPrinter = _define_kernel_printer()
+    return _KernelPrinter
 
-    Floats are written with repr, exactly (sympy's printers, and so the old lambdify, wrote
-    15 digits: 72.79921675033978 became 72.7992167503398; the set's own numbers are not in the
-    code at all but in CompiledConstraints.constants, AbstractSet); integers beyond 2^53 as
-    floats (numba's integers are 64-bit; numpy saw Python's arbitrary ones converted).
-    """
 
-    def _print_Float(self, expr):  # noqa: N802 (sympy's printer method names)
-        return repr(float(expr))
+_KernelPrinter = None
 
-    def _print_Pow(self, expr, rational=False):  # noqa: N802
-        # A negative integer power of 0 raises ZeroDivisionError in numba; as a float power it is
-        # inf, as numpy's (and x**-1 is printed 1/x: inf under error_model="numpy").
-        if expr.exp.is_Integer and expr.exp < -1:
-            base = self.parenthesize(expr.base, precedence(expr), strict=False)
-            return f"{base}**({float(expr.exp)!r})"
-        return super()._print_Pow(expr, rational=rational)
 
-    def _print_Integer(self, expr):  # noqa: N802 (sympy's printer method names)
-        return str(expr.p) if abs(expr.p) < 2**53 else repr(float(expr))
+def _define_kernel_printer():
+    from sympy.printing.precedence import precedence
+    from sympy.printing.pycode import PythonCodePrinter
 
-    def _print_Rational(self, expr):  # noqa: N802
-        if abs(expr.p) < 2**53 and abs(expr.q) < 2**53:
-            return f"({expr.p}/{expr.q})"
-        return repr(float(expr))
+    class _KernelPrinter(PythonCodePrinter):
+        """Python (math module) source that numba compiles.
+
+        Floats are written with repr, exactly (sympy's printers, and so the old lambdify, wrote
+        15 digits: 72.79921675033978 became 72.7992167503398; the set's own numbers are not in the
+        code at all but in CompiledConstraints.constants, AbstractSet); integers beyond 2^53 as
+        floats (numba's integers are 64-bit; numpy saw Python's arbitrary ones converted).
+        """
+
+        def _print_Float(self, expr):  # noqa: N802 (sympy's printer method names)
+            return repr(float(expr))
+
+        def _print_Pow(self, expr, rational=False):  # noqa: N802
+            # A negative integer power of 0 raises ZeroDivisionError in numba; as a float power it is
+            # inf, as numpy's (and x**-1 is printed 1/x: inf under error_model="numpy").
+            if expr.exp.is_Integer and expr.exp < -1:
+                base = self.parenthesize(expr.base, precedence(expr), strict=False)
+                return f"{base}**({float(expr.exp)!r})"
+            return super()._print_Pow(expr, rational=rational)
+
+        def _print_Integer(self, expr):  # noqa: N802 (sympy's printer method names)
+            return str(expr.p) if abs(expr.p) < 2**53 else repr(float(expr))
+
+        def _print_Rational(self, expr):  # noqa: N802
+            if abs(expr.p) < 2**53 and abs(expr.q) < 2**53:
+                return f"({expr.p}/{expr.q})"
+            return repr(float(expr))
+
+    return _KernelPrinter
 
 
 GENERATED_TEMPLATE = '''"""GENERATED by ship_controller.constraints from this constraint set: do not edit.
@@ -237,6 +292,8 @@ class AbstractSet:
 
     @classmethod
     def of(cls, constraints: list[Constraint], exprs: list[sp.Expr]) -> AbstractSet:
+        import sympy as sp
+
         values: list[float] = []
 
         def symbol(value) -> sp.Symbol:
@@ -258,6 +315,8 @@ class AbstractSet:
 
     def key(self) -> str:
         """Hash of the structure (not the numbers) and of every kernel source."""
+        import sympy as sp
+
         text = repr([sp.srepr(e) for e in self.expressions])
         return hashlib.sha256(f"{KERNELS_DIGEST}\n{len(self.constants)}\n{text}".encode()).hexdigest()[:32]
 
@@ -271,10 +330,12 @@ class AbstractSet:
 
 def generate_source(abstract: AbstractSet) -> str:
     """The generated module's source: the rows of derive_rows printed, after common subexpressions."""
+    import sympy as sp
+
     rows = abstract.derive()
     outputs = [e for A_row, b, value, rate in rows for e in (*A_row, b, value, rate)]
     replacements, reduced = sp.cse(outputs)
-    printer = _KernelPrinter({"fully_qualified_modules": True, "strict": True})
+    printer = _kernel_printer()({"fully_qualified_modules": True, "strict": True})
     lines = [f"    {symbol} = {printer.doprint(expr)}" for symbol, expr in replacements]
     for k, expr in enumerate(reduced):
         lines.append(f"    out[{k // ROW_SIZE}, {k % ROW_SIZE}] = {printer.doprint(expr)}")
@@ -286,6 +347,35 @@ def generate_source(abstract: AbstractSet) -> str:
     return GENERATED_TEMPLATE.format(
         description=description, m=len(abstract.expressions), unpack="\n".join(unpack), body="\n".join(lines)
     )
+
+
+def _with_path(constraints: list[Constraint], path) -> list[Constraint]:
+    if path is None:
+        return list(constraints)
+    from .path import path_constraints
+
+    return list(constraints) + path_constraints(path)
+
+
+def _text_key(constraints: list[Constraint], path) -> str:
+    """Hash of a set's text (names, expressions, alpha, beta; the path group) and KERNELS_DIGEST."""
+    text = [[c.name, c.expression, repr(c.alpha), repr(c.beta)] for c in constraints]
+    spec = None if path is None else [repr(v) for v in dataclasses.astuple(path)]
+    return hashlib.sha256(f"{KERNELS_DIGEST}\n{json.dumps([text, spec])}".encode()).hexdigest()[:32]
+
+
+def _write_replace(path: Path, text: str) -> None:
+    """Write `path` atomically (a reader sees the old file or the new one, never a part)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".json")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
 
 
 def _write_once(path: Path, source: str) -> None:
@@ -354,6 +444,13 @@ def load_kernels(abstract: AbstractSet, names: list[str]):
         except OSError:
             path = Path(tempfile.mkdtemp(prefix="ship_constraints-")) / f"{name}.py"
             _write_once(path, source)
+    return _import_generated(name, path)
+
+
+def _import_generated(name: str, path: Path):
+    """Import the generated module `name` from `path` (once per process)."""
+    if name in sys.modules:
+        return sys.modules[name]
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
@@ -402,6 +499,55 @@ class CompiledConstraints:
         self.constants = np.array(abstract.constants, dtype=float).reshape(1, -1)
         self.kernels = load_kernels(abstract, names)
         self.evaluate(np.zeros(6), np.zeros(6), 0.0)  # compile or load now, not at the first step
+
+    @classmethod
+    def cached(cls, constraints: list[Constraint], path=None) -> CompiledConstraints:
+        """CompiledConstraints(constraints + the path group's), loaded without sympy if this text was
+        compiled before (module docstring); path: a ship_controller.path.PathSpec or None.
+
+        The index (set_<key>.json in generated_dir()) is keyed by every name, expression, alpha,
+        beta and path parameter, and KERNELS_DIGEST; it is written only after the set was parsed,
+        checked and compiled, so a set that is refused is never in it.  A constraint given as a
+        sympy expression (Constraint.symbolic) is not cacheable by its text: built as before.
+        """
+        if any(c.symbolic is not None for c in constraints):
+            return cls(_with_path(constraints, path))
+        key = _text_key(constraints, path)
+        folder = generated_dir()
+        index = folder / f"set_{key}.json"
+        try:
+            entry = json.loads(index.read_text())
+            module = folder / f"{entry['module']}.py"
+            if module.exists():
+                return cls._from_index(entry, module)
+        except (OSError, ValueError, KeyError, TypeError):
+            pass  # not built before, or unreadable: build it
+        compiled = cls(_with_path(constraints, path))
+        entry = {
+            "module": compiled.kernels.__name__,
+            "constraints": [[c.name, c.expression, c.alpha, c.beta] for c in compiled.constraints],
+            "velocity_level": compiled.velocity_level,
+            "constants": compiled.constants[0].tolist(),
+        }
+        if Path(compiled.kernels.__file__).parent == folder:  # not a temporary folder
+            try:
+                _write_replace(index, json.dumps(entry))
+            except OSError:
+                pass
+        return compiled
+
+    @classmethod
+    def _from_index(cls, entry: dict, module_path: Path) -> CompiledConstraints:
+        self = cls.__new__(cls)
+        self.constraints = [Constraint(n, e, float(a), float(b)) for n, e, a, b in entry["constraints"]]
+        self.velocity_level = [bool(v) for v in entry["velocity_level"]]
+        self.m = len(self.constraints)
+        self.constants = np.array(entry["constants"], dtype=float).reshape(1, -1)
+        self.kernels = _import_generated(entry["module"], module_path)
+        if self.kernels.M != self.m:
+            raise ValueError("index and module disagree")
+        self.evaluate(np.zeros(6), np.zeros(6), 0.0)
+        return self
 
     @classmethod
     def stack(cls, sets: list[CompiledConstraints]) -> CompiledConstraints:

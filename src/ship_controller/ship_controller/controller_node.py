@@ -1,8 +1,12 @@
 """The controller node: answers each /ship/odom with Q^c + Q^u on /ship/control/wrench.
 
 Every output is stamped with the odometry stamp it answers, which is what the plant's
-lockstep waits for.  For analysis it also publishes Q^c, Q^u and the constraint errors
-([stamp_s, h, h_rate per constraint, conditioning, residual], labels in layout.dim[0]).
+lockstep waits for.  For analysis it also publishes, in one message per step on
+control/analysis, Q^c, Q^u and the constraint errors: [stamp_s, constraint_fx ..
+constraint_mz (Q^c, body frame), uncertainty_fx .. uncertainty_mz (Q^u), h, h_rate per
+constraint, conditioning, residual], the labels comma-separated in layout.dim[0].label
+(one message instead of three: each message costs every reader and writer more than its
+data, see the README's "The graph's speed").
 
 With `path.curve` set, the `path` group (ship_controller.path) adds the constraints path,
 heading and speed after the user's `constraints.*`.  On /diagnostics (hardware_id
@@ -45,7 +49,7 @@ from ship_plant.vessel import load_vessel
 from .constraints import CompiledConstraints, Constraint, ConstraintError
 from .control_law import ConstrainedMotionController
 from .fundamental_equation import DEFAULT_TOLERANCE
-from .path import PATH_CONSTRAINT_NAMES, SPEED_CONSTRAINTS, PathSpec, path_constraints
+from .path import PATH_CONSTRAINT_NAMES, SPEED_CONSTRAINTS, PathSpec
 from .uncertainty_control import (
     DISCRETISATIONS,
     SWITCHING_FUNCTIONS,
@@ -53,13 +57,22 @@ from .uncertainty_control import (
     UncertaintyCompensator,
 )
 
-CONSTRAINT_WRENCH_TOPIC = "control/constraint_wrench"
-UNCERTAINTY_WRENCH_TOPIC = "control/uncertainty_wrench"
-CONSTRAINT_ERRORS_TOPIC = "control/constraint_errors"
+ANALYSIS_TOPIC = "control/analysis"
 DIAGNOSTICS_TOPIC = "/diagnostics"
 DIAGNOSTICS_HARDWARE_ID = "ship_controller"  # what the analysis looks for in /diagnostics
-# after the constraints' [h, h_rate] pairs in control/constraint_errors
+WRENCH_LABELS = ("fx", "fy", "fz", "mx", "my", "mz")  # a wrench part's labels: {part}_fx, ...
+# the wrench parts of control/analysis, after stamp_s: Q^c, Q^u
+WRENCH_PARTS = ("constraint", "uncertainty")
+# after the constraints' [h, h_rate] pairs in control/analysis
 SOLVER_LABELS = ("conditioning", "residual")
+
+
+def analysis_labels(constraint_names: list[str]) -> list[str]:
+    """The labels of control/analysis's data, in order."""
+    labels = ["stamp_s"] + [f"{part}_{c}" for part in WRENCH_PARTS for c in WRENCH_LABELS]
+    labels += [f"{n}{suffix}" for n in constraint_names for suffix in ("", "_rate")]
+    return labels + list(SOLVER_LABELS)
+
 
 # The paper's constraints (eqs. 20-22): roll held at zero, the path y = x^2.  The paper
 # gives no alpha, beta: critically damped pairs, alpha = w^2, beta = 2 w, with w = 2 rad/s
@@ -95,8 +108,9 @@ class ControllerNode(Node):
                     f"path.curve adds the constraints {', '.join(PATH_CONSTRAINT_NAMES)}: "
                     f"rename {', '.join(f'constraints.{n}' for n in clash)}"
                 )
-            constraints += path_constraints(self.path)
-        self.compiled = CompiledConstraints(constraints)
+        # a set built before (the same text) loads its kernels without sympy (constraints.py)
+        self.compiled = CompiledConstraints.cached(constraints, self.path)
+        constraints = self.compiled.constraints
         nominal = ShipModel(load_vessel(vessel_file))
 
         # Every parameter is declared whether Q^u is on or not, so a file is checked the same way.
@@ -156,16 +170,13 @@ class ControllerNode(Node):
         on_set_parameters(self, self._set_gains)
 
         self.wrench_pub = self.create_publisher(WrenchStamped, CONTROL_WRENCH_TOPIC, WRITER_QOS)
-        self.qc_pub = self.create_publisher(WrenchStamped, CONSTRAINT_WRENCH_TOPIC, WRITER_QOS)
-        self.qu_pub = self.create_publisher(WrenchStamped, UNCERTAINTY_WRENCH_TOPIC, WRITER_QOS)
-        self.errors_pub = self.create_publisher(Float64MultiArray, CONSTRAINT_ERRORS_TOPIC, WRITER_QOS)
+        self.analysis_pub = self.create_publisher(Float64MultiArray, ANALYSIS_TOPIC, WRITER_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, WRITER_QOS)
         self._next_diagnostics_ns: int | None = None
         self._reset_worst()
-        labels = ["stamp_s"] + [f"{n}{suffix}" for n in self.compiled.names for suffix in ("", "_rate")]
-        labels += SOLVER_LABELS
-        self.errors = Float64MultiArray()
-        self.errors.layout.dim = [
+        labels = analysis_labels(self.compiled.names)
+        self.analysis = Float64MultiArray()
+        self.analysis.layout.dim = [
             MultiArrayDimension(label=",".join(labels), size=len(labels), stride=len(labels))
         ]
         self.odometry = OdometryAnswerer(self, self.on_odom, self.wrench_pub)
@@ -274,15 +285,15 @@ class ControllerNode(Node):
         if self._next_diagnostics_ns is None or t_ns >= self._next_diagnostics_ns:
             self._publish_diagnostics(t_ns)
             self._next_diagnostics_ns = t_ns + self.diagnostics_period_ns
-        self.errors.data = [
+        self.analysis.data = [
             t,
+            *out.constraint_force.tolist(),
+            *out.uncertainty_force.tolist(),
             *np.column_stack([out.constraints.value, out.constraints.rate]).ravel().tolist(),
             out.conditioning,
             out.residual,
         ]
-        self.errors_pub.publish(self.errors)
-        self.qc_pub.publish(make_wrench(out.constraint_force, stamp, self.body_frame_id))
-        self.qu_pub.publish(make_wrench(out.uncertainty_force, stamp, self.body_frame_id))
+        self.analysis_pub.publish(self.analysis)
         # last: the plant steps on as soon as this arrives
         self.wrench_pub.publish(make_wrench(out.total, stamp, self.body_frame_id))
 

@@ -15,11 +15,11 @@ change of any kernel source (or of numba's or sympy's version) gives new names.
 from __future__ import annotations
 
 import hashlib
+import importlib.metadata
 import os
 from pathlib import Path
 
 import numba
-import sympy
 from numba import njit
 
 from ship_plant.jit import SOURCES_DIGEST, KernelCache, sources_digest
@@ -33,9 +33,11 @@ CONTROLLER_KERNEL_SOURCES = (
     "control_law.py",
 )
 CONTROLLER_DIGEST = sources_digest([HERE / name for name in CONTROLLER_KERNEL_SOURCES])
-# what a generated constraint module depends on besides its constraint set
+# what a generated constraint module depends on besides its constraint set (sympy's version read
+# from its metadata: importing sympy costs 0.5 s, and a cached set needs none of it)
 KERNELS_DIGEST = hashlib.sha256(
-    f"{SOURCES_DIGEST} {CONTROLLER_DIGEST} numba {numba.__version__} sympy {sympy.__version__}".encode()
+    f"{SOURCES_DIGEST} {CONTROLLER_DIGEST} numba {numba.__version__} "
+    f"sympy {importlib.metadata.version('sympy')}".encode()
 ).hexdigest()
 
 

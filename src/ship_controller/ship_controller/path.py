@@ -33,11 +33,14 @@ symbolic constraints are built from.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import sympy as sp
 
-from .constraints import ETA, NU, Constraint, ConstraintError, parse_constraint, symbolic_jacobian
+from .constraints import Constraint, ConstraintError, parse_constraint, symbolic_jacobian
+
+if TYPE_CHECKING:
+    import sympy as sp
 
 SPEED_CONSTRAINTS = ("along_path", "surge")
 PATH_CONSTRAINT_NAMES = ("path", "heading", "speed")
@@ -86,6 +89,8 @@ def along_path_speed(tx, ty, x_dot, y_dot):
 
 def curve_expression(curve: str) -> sp.Expr:
     """f(x, y) of path.curve in sympy; a ConstraintError unless it is a curve in x and y."""
+    from .constraints import ETA
+
     expr = parse_constraint(Constraint("path", curve))
     x, y = ETA[0], ETA[1]
     others = expr.free_symbols - {x, y}
@@ -107,6 +112,10 @@ def path_constraints(spec: PathSpec) -> list[Constraint]:
         )
     if not all(np.isfinite([spec.speed, spec.alpha, spec.beta, spec.heading_alpha, spec.heading_beta])):
         raise ConstraintError("path: speed and gains must be finite")
+    import sympy as sp
+
+    from .constraints import ETA, NU
+
     f = curve_expression(spec.curve)
     x, y, psi = ETA[0], ETA[1], ETA[5]
     fx, fy = sp.diff(f, x), sp.diff(f, y)

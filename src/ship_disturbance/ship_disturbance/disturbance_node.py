@@ -1,8 +1,10 @@
 """The disturbance node: answers each /ship/odom with the wind + wave wrench on /ship/disturbance/wrench.
 
 Stamped with the odometry stamp it answers, so it serves the plant's lockstep.  The parts
-are published too (wind_wrench, wave_wrench) for analysis.  The current is a plant
-parameter (it acts through the plant's damping), not a load of this node.
+are published too, for analysis, in one message per step on disturbance/analysis
+(std_msgs/Float64MultiArray: [stamp_s, wind_fx .. wind_mz, wave_fx .. wave_mz], body frame,
+the labels comma-separated in layout.dim[0].label, as the controller's control/analysis).
+The current is a plant parameter (it acts through the plant's damping), not a load of this node.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from dataclasses import replace
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from ship_plant.interface import (
     BODY_FRAME_ID,
@@ -31,8 +34,10 @@ from ship_plant.vessel import load_vessel
 
 from .loads import WAVE_MODES, EnvironmentConditions, EnvironmentLoads
 
-WIND_WRENCH_TOPIC = "disturbance/wind_wrench"
-WAVE_WRENCH_TOPIC = "disturbance/wave_wrench"
+ANALYSIS_TOPIC = "disturbance/analysis"
+WRENCH_LABELS = ("fx", "fy", "fz", "mx", "my", "mz")  # a wrench part's labels: {part}_fx, ...
+WRENCH_PARTS = ("wind", "wave")  # the parts in disturbance/analysis, after stamp_s
+ANALYSIS_LABELS = ("stamp_s", *(f"{part}_{c}" for part in WRENCH_PARTS for c in WRENCH_LABELS))
 # Parameters that can change while running -> the EnvironmentConditions field they set.
 DYNAMIC_WIND = {
     "wind.enabled": "wind_enabled",
@@ -86,8 +91,10 @@ class DisturbanceNode(Node):
         )
         self.loads = EnvironmentLoads(vessel, conditions)
         self.pub = self.create_publisher(WrenchStamped, DISTURBANCE_WRENCH_TOPIC, WRITER_QOS)
-        self.wind_pub = self.create_publisher(WrenchStamped, WIND_WRENCH_TOPIC, WRITER_QOS)
-        self.wave_pub = self.create_publisher(WrenchStamped, WAVE_WRENCH_TOPIC, WRITER_QOS)
+        self.analysis_pub = self.create_publisher(Float64MultiArray, ANALYSIS_TOPIC, WRITER_QOS)
+        self.analysis = Float64MultiArray()
+        n = len(ANALYSIS_LABELS)
+        self.analysis.layout.dim = [MultiArrayDimension(label=",".join(ANALYSIS_LABELS), size=n, stride=n)]
         self.odometry = OdometryAnswerer(self, self.on_odom, self.pub)
         on_set_parameters(self, self._set_wind)
         self.get_logger().info(f"environment: {conditions}")
@@ -102,8 +109,8 @@ class DisturbanceNode(Node):
         x = state_from_odometry(msg)
         wind, wave = self.loads.wrench(x, stamp_to_ns(msg.header.stamp) / NS_PER_S)
         stamp = msg.header.stamp
-        self.wind_pub.publish(make_wrench(wind, stamp, self.body_frame_id))
-        self.wave_pub.publish(make_wrench(wave, stamp, self.body_frame_id))
+        self.analysis.data = [stamp_to_ns(stamp) / NS_PER_S, *wind.tolist(), *wave.tolist()]
+        self.analysis_pub.publish(self.analysis)
         self.pub.publish(make_wrench(wind + wave, stamp, self.body_frame_id))  # last: the plant waits on it
 
 
