@@ -4,6 +4,12 @@ Lockstep (default): step k publishes odom and /clock stamped t_k, waits for ever
 input wrench stamped t_k, integrates to t_{k+1} with their sum held, and repeats.
 Real time: steps on a wall-clock timer with the latest wrenches.
 
+control_input 'actuators' replaces the control wrench by actuator commands, VRX's way: one
+std_msgs/Float64 per thrust and per angle (thrusters/<name>/thrust, thrusters/<name>/pos),
+the set and its limits from actuator_file (ship_plant.actuators).  A Float64 has no stamp:
+in lockstep the first command on each topic after step k's odometry is step k's.  The plant
+applies each actuator's lag, rate limit and bounds, and publishes what they delivered.
+
 Every ending says why, by the exit code (interface.PLANT_EXIT_REASONS) and one log line
 "stopped at t = X s of D s: <reason>": the plant checks its own state every step, ends
 after max_missing_steps consecutive steps without a required input, and stops when a
@@ -22,7 +28,10 @@ from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
 
+from .actuators import ActuatorSet, load_actuator_set
 from .dynamics import ShipModel, make_state
 from .integration import rk4_step
 from .interface import (
@@ -40,6 +49,7 @@ from .interface import (
     WRITER_QOS,
     declare,
     fill_odometry,
+    make_wrench,
     ns_to_stamp,
     run_node,
     spin_until,
@@ -47,9 +57,15 @@ from .interface import (
     wrench_rejection,
     wrench_to_array,
 )
+from .kinematics import quaternion_to_rotation
 from .vessel import load_vessel
 
 INPUT_TOPICS = {"control": CONTROL_WRENCH_TOPIC, "disturbance": DISTURBANCE_WRENCH_TOPIC}
+CONTROL_INPUTS = ("wrench", "actuators")
+# control_input 'actuators': what each actuator delivered (one joint per actuator: position
+# = its angle in rad, effort = its thrust in N) and their generalised force, each step.
+ACTUATOR_STATE_TOPIC = "actuators/delivered"
+ACTUATOR_WRENCH_TOPIC = "actuators/wrench"
 TIMEOUT_POLICIES = ("hold", "zero", "stop")
 # Wall time the plant waits, once it sees every client matched, before step 0: a DDS
 # reader and writer match independently, and a client's wrench writer may learn of the
@@ -100,13 +116,14 @@ class ThrottledLog:
 
 @dataclass
 class InputChannel:
-    """One wrench input: the latest accepted wrench and the counts for /diagnostics."""
+    """One input (a wrench, or one actuator command): the latest accepted value and the counts
+    for /diagnostics."""
 
     name: str
     topic: str
     required: bool
-    wrench: np.ndarray
-    stamp_ns: int = -1  # stamp of the accepted wrench
+    value: np.ndarray  # (6,) wrench, or (1,) actuator command
+    stamp_ns: int = -1  # stamp of the accepted wrench; a command: the step it was taken for
     received_wall: float = -np.inf
     accepted: int = 0
     missing: int = 0  # lockstep steps that timed out waiting for this input
@@ -116,6 +133,11 @@ class InputChannel:
     last_rejection: str = ""  # why the latest rejected wrench was rejected
     rejected_by_reason: dict[str, int] = field(default_factory=dict)
     subscription: object = None
+    clipped: int = 0  # actuator commands beyond the actuator's bounds (applied clipped)
+
+    @property
+    def kind(self) -> str:
+        return "wrench" if self.value.size == 6 else "command"
 
 
 class PlantNode(Node):
@@ -151,15 +173,27 @@ class PlantNode(Node):
         self.step = 0
         self.awaited_ns = -1  # lockstep: the stamp the plant is waiting for, -1 when not waiting
 
+        self.rho = float(self.model.vessel["rho_water"])
         self.inputs = {
             name: InputChannel(name, topic, name in p["required_inputs"], np.zeros(6))
             for name, topic in INPUT_TOPICS.items()
+            if name != "control" or p["control_input"] == "wrench"
         }
+        self.actuators: ActuatorSet | None = None
+        if p["control_input"] == "actuators":
+            self._add_actuators(load_actuator_set(p["actuator_file"]), "control" in p["required_inputs"])
         self.required = [c for c in self.inputs.values() if c.required]
         for channel in self.inputs.values():
-            channel.subscription = self.create_subscription(
-                WrenchStamped, channel.topic, lambda msg, c=channel: self._on_wrench(c, msg), ALL_READER_QOS
-            )
+            if channel.kind == "wrench":
+                callback = lambda msg, c=channel: self._on_wrench(c, msg)  # noqa: E731
+                channel.subscription = self.create_subscription(
+                    WrenchStamped, channel.topic, callback, ALL_READER_QOS
+                )
+            else:
+                callback = lambda msg, c=channel: self._on_command(c, msg)  # noqa: E731
+                channel.subscription = self.create_subscription(
+                    Float64, channel.topic, callback, ALL_READER_QOS
+                )
         self.odom_pub = self.create_publisher(Odometry, ODOM_TOPIC, WRITER_QOS)
         # reliable with history, so a recorder gets every one; best-effort subscribers still match
         self.clock_pub = self.create_publisher(Clock, "/clock", WRITER_QOS) if p["publish_clock"] else None
@@ -175,6 +209,18 @@ class PlantNode(Node):
         d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
         return {
             "vessel_file": d("vessel_file", "", "vessel parameter file; empty: the packaged catamaran"),
+            "control_input": d(
+                "control_input",
+                "wrench",
+                "wrench: the ideal 6-DOF force on control/wrench (the paper); actuators: one "
+                "std_msgs/Float64 per thrust and angle of actuator_file's set (VRX's thrusters/<name>/...)",
+                choices=CONTROL_INPUTS,
+            ),
+            "actuator_file": d(
+                "actuator_file",
+                "",
+                "control_input actuators: the actuator set; empty: the catamaran's",
+            ),
             "dt": d("dt", 0.01, "integration step and publishing period, s", 1e-4, 1.0),
             "substeps": d("substeps", 1, "RK4 sub-steps per step (wrench held over all)", 1, 1000),
             "duration": d("duration", 0.0, "simulated time to run, s; 0 runs until shut down", 0.0, 1e7),
@@ -302,8 +348,46 @@ class PlantNode(Node):
         if reason is not None:
             self._reject(channel, reason.split(" ", 1)[0], reason)
             return
-        channel.wrench = values
+        channel.value = values
         channel.stamp_ns = stamp_ns
+        channel.received_wall = time.monotonic()
+        channel.accepted += 1
+
+    def _add_actuators(self, actuators: ActuatorSet, required: bool) -> None:
+        """One command input per actuator channel; publishers of what the actuators deliver."""
+        self.actuators = actuators
+        self.delivered = actuators.initial()
+        self._command_specs = {}
+        for channel, rest in zip(actuators.channels, self.delivered, strict=True):
+            name = f"{channel.actuator}_{channel.quantity}"
+            self._command_specs[name] = channel
+            self.inputs[name] = InputChannel(name, channel.topic, required, np.array([rest]))
+        self.actuator_state_pub = self.create_publisher(JointState, ACTUATOR_STATE_TOPIC, WRITER_QOS)
+        self.actuator_wrench_pub = self.create_publisher(WrenchStamped, ACTUATOR_WRENCH_TOPIC, WRITER_QOS)
+        self.actuator_state = JointState()
+        self.actuator_state.name = [a.name for a in actuators.actuators]
+
+    def _on_command(self, channel: InputChannel, msg: Float64) -> None:
+        """An actuator command (std_msgs/Float64: no stamp).  Lockstep: the first valid command
+        on a topic after the plant published step k's odometry is step k's; later ones in the
+        same step are duplicates.  Real time: the latest is applied."""
+        if self.mode == "lockstep" and self.awaited_ns < 0:
+            self._reject(
+                channel, "unawaited", "no step is waiting for a command (before step 0 or after the end)"
+            )
+            return
+        if self.mode == "lockstep" and channel.stamp_ns == self.awaited_ns:
+            self._duplicate(channel, self.awaited_ns)
+            return
+        value = msg.data
+        if not math.isfinite(value):
+            self._reject(channel, "non-finite", f"command {value!r} is not finite")
+            return
+        command = self._command_specs[channel.name]
+        if not command.minimum <= value <= command.maximum:
+            channel.clipped += 1
+        channel.value = np.array([value])
+        channel.stamp_ns = self.awaited_ns if self.mode == "lockstep" else self.t_ns()
         channel.received_wall = time.monotonic()
         channel.accepted += 1
 
@@ -323,11 +407,42 @@ class PlantNode(Node):
         self.logs.warning(
             f"{channel.name}:{kind}",
             self.t_ns(),
-            f"rejected wrench on {self.resolve_topic_name(channel.topic)}: {reason}",
+            f"rejected {channel.kind} on {self.resolve_topic_name(channel.topic)}: {reason}",
         )
 
-    def _total_wrench(self) -> np.ndarray:
-        return self.inputs["control"].wrench + self.inputs["disturbance"].wrench
+    def _control_force(self) -> np.ndarray:
+        """The control's generalised force over the coming step.
+
+        Actuators: each responds to its command over the step (lag, rate limit, bounds:
+        ActuatorSet.respond), and their forces at the start-of-step velocity through the
+        water are held over the step, as a wrench is."""
+        if self.actuators is None:
+            return self.inputs["control"].value
+        commands = np.array(
+            [self.inputs[f"{c.actuator}_{c.quantity}"].value[0] for c in self.actuators.channels]
+        )
+        self.delivered = self.actuators.respond(self.delivered, commands, self.dt_ns / NS_PER_S)
+        R = quaternion_to_rotation(self.x[3:7])
+        nu_r = self.x[7:].copy()
+        nu_r[:3] -= R.T @ self.model.current_ned  # the flow the rudders and fins see
+        tau = self.actuators.generalised_force(self.delivered, nu_r, self.rho)
+        self._publish_actuators(tau)
+        return tau
+
+    def _publish_actuators(self, tau: np.ndarray) -> None:
+        """What the actuators deliver over step k, stamped t_k: angle (rad) as position, thrust
+        (N) as effort, one joint per actuator; and their generalised force."""
+        stamp = ns_to_stamp(self.t_ns())
+        angle = {a.name: 0.0 for a in self.actuators.actuators}
+        thrust = dict(angle)
+        for c, value in zip(self.actuators.channels, self.delivered, strict=True):
+            (angle if c.quantity == "angle" else thrust)[c.actuator] = float(value)
+        msg = self.actuator_state
+        msg.header.stamp = stamp
+        msg.position = [angle[n] for n in msg.name]
+        msg.effort = [thrust[n] for n in msg.name]
+        self.actuator_state_pub.publish(msg)
+        self.actuator_wrench_pub.publish(make_wrench(tau, stamp, self.body_frame_id))
 
     # --- outputs --------------------------------------------------------------------------
     def t_ns(self) -> int:
@@ -352,6 +467,8 @@ class PlantNode(Node):
             counts |= {f"{c.name}_accepted": c.accepted, f"{c.name}_missing": c.missing}
             counts |= {f"{c.name}_stale": c.stale, f"{c.name}_rejected": c.rejected}
             counts |= {f"{c.name}_duplicates": c.duplicates}
+            if c.kind == "command":
+                counts |= {f"{c.name}_clipped": c.clipped}
             counts |= {f"{c.name}_publishers": c.subscription.get_publisher_count()}
             counts |= {f"{c.name}_rejected_{k}": n for k, n in sorted(c.rejected_by_reason.items())}
         problems = sum(c.missing + c.stale + c.rejected + c.duplicates for c in self.inputs.values())
@@ -369,7 +486,11 @@ class PlantNode(Node):
 
     def integrate(self) -> None:
         x = rk4_step(
-            self.model.state_derivative, self.x, self._total_wrench(), self.dt_ns / NS_PER_S, self.substeps
+            self.model.state_derivative,
+            self.x,
+            self._control_force() + self.inputs["disturbance"].value,
+            self.dt_ns / NS_PER_S,
+            self.substeps,
         )
         self.check_state(x)  # before x becomes the state: nothing beyond the limits is published
         self.x = x
@@ -524,23 +645,23 @@ class PlantNode(Node):
             for c in late:
                 c.missing += 1
                 self.get_logger().warning(
-                    f"step {self.step} (t = {self.awaited_ns / NS_PER_S:.3f} s): no wrench on "
+                    f"step {self.step} (t = {self.awaited_ns / NS_PER_S:.3f} s): no {c.kind} on "
                     f"{self.resolve_topic_name(c.topic)} within {timeout} s, policy '{self.timeout_policy}'"
                 )
                 if self.timeout_policy == "zero":
-                    c.wrench = np.zeros(6)
+                    c.value = np.zeros_like(c.value)
             if late and self.timeout_policy == "stop":
-                raise RunEndedError(4, f"no wrench on {', '.join(c.name for c in late)} within {timeout} s")
+                raise RunEndedError(4, f"no input on {', '.join(c.name for c in late)} within {timeout} s")
             self.consecutive_missing = self.consecutive_missing + 1 if late else 0
             if self.max_missing_steps and self.consecutive_missing >= self.max_missing_steps:
                 rejected = "; ".join(
-                    f"the last wrench rejected on {self.resolve_topic_name(c.topic)}: {c.last_rejection}"
+                    f"the last {c.kind} rejected on {self.resolve_topic_name(c.topic)}: {c.last_rejection}"
                     for c in late
                     if c.last_rejection
                 )
                 raise RunEndedError(
                     7,
-                    f"{self.consecutive_missing} consecutive steps without an accepted wrench on "
+                    f"{self.consecutive_missing} consecutive steps without an accepted input on "
                     f"{', '.join(self.resolve_topic_name(c.topic) for c in late)} "
                     f"(max_missing_steps = {self.max_missing_steps}, input_timeout = {self.input_timeout} s)"
                     + (f"; {rejected}" if rejected else ""),
@@ -564,11 +685,11 @@ class PlantNode(Node):
             spin_until(executor, lambda: False, max(0.0, next_tick - time.monotonic()))
             now = time.monotonic()
             for c in self.inputs.values():
-                if c.accepted and now - c.received_wall > self.staleness_limit and c.wrench.any():
+                if c.accepted and now - c.received_wall > self.staleness_limit and c.value.any():
                     c.stale += 1
-                    c.wrench = np.zeros(6)
+                    c.value = np.zeros_like(c.value)
                     self.get_logger().warning(
-                        f"wrench on {self.resolve_topic_name(c.topic)} older than "
+                        f"{c.kind} on {self.resolve_topic_name(c.topic)} older than "
                         f"staleness_limit = {self.staleness_limit} s: using zero"
                     )
             self.integrate()
