@@ -304,7 +304,8 @@ class ActuatorSet:
                 kq = self._dynamic_pressure_factor(a, nu, thrust, rho)
                 amin, amax = self._effective_angle_range(a, ia)
                 B[:, j] = _column(self._lift_direction(a), r)
-                lo[j], hi[j] = sorted((kq * amin, kq * amax))
+                ends = (kq * amin, kq * amax)
+                lo[j], hi[j] = min(ends) + 0.0, max(ends) + 0.0  # + 0.0: no -0.0 above a +0.0
         return B, lo, hi
 
     def commands_from_forces(self, f: Array, nu: Array, rho: float, delivered: Array | None = None) -> Array:
