@@ -289,7 +289,7 @@ def _solve_osqp(Bs: Array, ts: Array, reg: Array, glo: Array, ghi: Array) -> Arr
         polishing=False,  # polishing prints to stdout on every call
         max_iter=10000,
     )
-    res = solver.solve()
+    res = solver.solve(raise_error=False)
     return None if res.info.status_val not in (1, 2) else np.asarray(res.x)
 
 
@@ -328,7 +328,7 @@ def _polish(Bs: Array, ts: Array, g: Array, glo: Array, ghi: Array) -> Array:
         return g
     held = np.where(free, 0.0, g)
     trial = held.copy()
-    trial[free] = np.linalg.pinv(Bs[:, free], rcond=1e-12) @ (ts - Bs @ held)
+    trial[free] = np.linalg.lstsq(Bs[:, free], ts - Bs @ held, rcond=1e-12)[0]  # minimum norm (gelsd)
     if np.any(trial < glo) or np.any(trial > ghi):
         return g
     before, after = np.linalg.norm(Bs @ g - ts), np.linalg.norm(Bs @ trial - ts)
