@@ -24,28 +24,29 @@ class VesselParameterError(ValueError):
 # section -> field -> (vector length, 0 for a scalar; lower bound: ">0", ">=0" or None)
 _POS, _NONNEG, _ANY = ">0", ">=0", None
 _SCHEMA: dict[str, dict[str, tuple[int, str | None]]] = {
-    "environment": {"rho_water": (0, _POS), "gravity": (0, _POS)},
+    "environment": {"rho_water": (0, _POS), "gravity": (0, _POS), "kinematic_viscosity": (0, _POS)},
     "main_particulars": {
         name: (0, _POS) for name in ("length", "beam_overall", "depth", "draught", "mass", "waterplane_area")
     },
     "assumptions": {
-        name: (0, _POS)
-        for name in (
-            "waterplane_coefficient",
-            "kg_over_depth",
-            "roll_gyration_over_beam",
-            "pitch_gyration_over_length",
-            "yaw_gyration_over_length",
-            "surge_time_constant",
-            "sway_time_constant",
-            "yaw_time_constant",
-            "heave_damping_ratio",
-            "roll_damping_ratio",
-            "pitch_damping_ratio",
-            "drag_coefficient_surge",
-            "drag_coefficient_sway",
-            "drag_coefficient_heave",
-        )
+        "resistance_fit_speeds": (2, _POS),
+        **{
+            name: (0, _POS)
+            for name in (
+                "waterplane_coefficient",
+                "kg_over_depth",
+                "roll_gyration_over_beam",
+                "pitch_gyration_over_length",
+                "yaw_gyration_over_length",
+                "sway_time_constant",
+                "yaw_time_constant",
+                "heave_damping_ratio",
+                "roll_damping_ratio",
+                "pitch_damping_ratio",
+                "drag_coefficient_sway",
+                "drag_coefficient_heave",
+            )
+        },
     },
     "hull_form": {
         name: (0, _POS)
@@ -55,6 +56,9 @@ _SCHEMA: dict[str, dict[str, tuple[int, str | None]]] = {
             "demihull_beam",
             "hull_spacing",
             "block_coefficient",
+            "wetted_surface",
+            "slenderness",
+            "form_factor",
         )
     },
     "hydrostatics": {
@@ -72,7 +76,11 @@ _SCHEMA: dict[str, dict[str, tuple[int, str | None]]] = {
     },
     "rigid_body": {"center_of_gravity": (3, _ANY), "inertia_cg": (3, _POS)},
     # Added mass may be negative (catamaran heave at some frequencies); M must stay positive definite.
-    "added_mass": {"diagonal": (6, _ANY)},
+    "added_mass": {
+        "sway_interaction": (0, _NONNEG),
+        "heave_interaction": (0, _NONNEG),
+        "diagonal": (6, _ANY),
+    },
     "damping": {"linear": (6, _NONNEG), "quadratic": (6, _NONNEG)},
     "windage": {
         "superstructure_length": (0, _NONNEG),
