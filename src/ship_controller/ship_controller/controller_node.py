@@ -26,8 +26,9 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 
+from ship_plant.actuators import load_actuator_set
 from ship_plant.dynamics import ShipModel
 from ship_plant.interface import (
     BODY_FRAME_ID,
@@ -58,6 +59,9 @@ from .uncertainty_control import (
 )
 
 ANALYSIS_TOPIC = "control/analysis"
+# actuation.mode generalised|constraints: per step [stamp_s, command per channel, residual
+# per row (6 generalised, or one per constraint), saturated force variables], labelled
+ACTUATION_TOPIC = "control/actuation"
 DIAGNOSTICS_TOPIC = "/diagnostics"
 DIAGNOSTICS_HARDWARE_ID = "ship_controller"  # what the analysis looks for in /diagnostics
 WRENCH_LABELS = ("fx", "fy", "fz", "mx", "my", "mz")  # a wrench part's labels: {part}_fx, ...
@@ -169,7 +173,21 @@ class ControllerNode(Node):
         self.compensator = compensator
         on_set_parameters(self, self._set_gains)
 
+        self.actuation = self._declare_actuation(d, nominal)
+        # control/wrench: what the plant applies (actuation.mode none), else the demand, for analysis
         self.wrench_pub = self.create_publisher(WrenchStamped, CONTROL_WRENCH_TOPIC, WRITER_QOS)
+        reply_pub = self.wrench_pub
+        if self.actuation is not None:
+            self.command_pubs = [
+                self.create_publisher(Float64, c.topic, WRITER_QOS) for c in self.actuation.actuators.channels
+            ]
+            reply_pub = self.command_pubs[-1]  # the plant reads them all; it steps on the last
+            self.actuation_pub = self.create_publisher(Float64MultiArray, ACTUATION_TOPIC, WRITER_QOS)
+            self.actuation_msg = Float64MultiArray()
+            labels = self._actuation_labels()
+            self.actuation_msg.layout.dim = [
+                MultiArrayDimension(label=",".join(labels), size=len(labels), stride=len(labels))
+            ]
         self.analysis_pub = self.create_publisher(Float64MultiArray, ANALYSIS_TOPIC, WRITER_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, WRITER_QOS)
         self._next_diagnostics_ns: int | None = None
@@ -179,10 +197,48 @@ class ControllerNode(Node):
         self.analysis.layout.dim = [
             MultiArrayDimension(label=",".join(labels), size=len(labels), stride=len(labels))
         ]
-        self.odometry = OdometryAnswerer(self, self.on_odom, self.wrench_pub)
+        self.odometry = OdometryAnswerer(self, self.on_odom, reply_pub)
+        actuated = "off: the ideal 6-DOF force on control/wrench"
+        if self.actuation is not None:
+            actuated = (
+                f"{self.actuation.mode}, {len(self.actuation.actuators.actuators)} actuators of "
+                f"{self.actuation.actuators.source}"
+            )
         self.get_logger().info(
             f"constraints {'; '.join(f'{c.name}: {c.expression} = 0' for c in constraints)}; "
-            f"Q^u {'on' if self.compensation else 'off'}"
+            f"Q^u {'on' if self.compensation else 'off'}; actuation {actuated}"
+        )
+
+    def _declare_actuation(self, d, nominal: ShipModel):
+        """The `actuation` group (ship_controller.actuation): None for the ideal 6-DOF force."""
+        # here, not at the top: allocation imports scipy, which a start without actuators skips
+        from .actuation import ACTUATION_MODES, Actuation
+        from .allocation import SOLVERS
+
+        mode = d(
+            "actuation.mode",
+            "none",
+            "none: Q^c + Q^u on control/wrench (the paper); generalised: Q^c + Q^u allocated to "
+            "the actuators; constraints: the fundamental equation solved for actuator forces",
+            choices=("none", *ACTUATION_MODES),
+        )
+        actuator_file = d("actuation.actuator_file", "", "the actuator set; empty: the catamaran's")
+        dt = d("actuation.dt", 0.01, "the plant's step, s: each command is held over it", 1e-4, 1.0)
+        solver = d("actuation.solver", "auto", "the allocation's QP solver", choices=("auto", *SOLVERS))
+        if mode == "none":
+            return None
+        rho = float(nominal.vessel["rho_water"])
+        return Actuation(load_actuator_set(actuator_file), mode, np.linalg.inv(nominal.M), rho, dt, solver)
+
+    def _actuation_labels(self) -> list[str]:
+        """The labels of control/actuation's data, in order."""
+        a = self.actuation
+        rows = self.compiled.names if a.mode == "constraints" else list(WRENCH_LABELS)
+        return (
+            ["stamp_s"]
+            + [f"command_{c.name}" for c in a.actuators.channels]
+            + [f"residual_{r}" for r in rows]
+            + ["saturated"]
         )
 
     def _declare_path(self, d) -> PathSpec | None:
@@ -214,6 +270,10 @@ class ControllerNode(Node):
 
     def _reset_worst(self) -> None:
         self._worst_conditioning, self._worst_residual, self._damped_steps = 1.0, 0.0, 0
+        if self.actuation is not None:
+            rows = len(self.compiled.names) if self.actuation.mode == "constraints" else 6
+            self._worst_actuation_residual = np.zeros(rows)
+            self._saturated_steps = np.zeros(self.actuation.actuators.n_forces, dtype=int)
 
     def _publish_diagnostics(self, t_ns: int) -> None:
         """Worst conditioning and residual since the last one, the constraint set and the path."""
@@ -236,6 +296,19 @@ class ControllerNode(Node):
             "damped_steps": self._damped_steps,
             "conflict_tolerance": self.conflict_tolerance,
         }
+        if self.actuation is not None:
+            # since the last report: the worst |residual| per row and the steps each force
+            # variable spent at a bound of its reach
+            rows = self._actuation_labels()[1 + self.actuation.actuators.n_channels : -1]
+            values["actuation.mode"] = self.actuation.mode
+            values |= {
+                f"actuation.{r}_max": float(v)
+                for r, v in zip(rows, self._worst_actuation_residual, strict=True)
+            }
+            values |= {
+                f"actuation.saturated_steps.{n}": int(k)
+                for n, k in zip(self.actuation.actuators.force_names, self._saturated_steps, strict=True)
+            }
         if self.path is not None:
             values |= {
                 "path.curve": self.path.curve,
@@ -294,8 +367,26 @@ class ControllerNode(Node):
             out.residual,
         ]
         self.analysis_pub.publish(self.analysis)
-        # last: the plant steps on as soon as this arrives
-        self.wrench_pub.publish(make_wrench(out.total, stamp, self.body_frame_id))
+        if self.actuation is None:
+            # last: the plant steps on as soon as this arrives
+            self.wrench_pub.publish(make_wrench(out.total, stamp, self.body_frame_id))
+            return
+        self.wrench_pub.publish(make_wrench(out.total, stamp, self.body_frame_id))  # the demand
+        step = self.actuation.step(out.total, x[7:], out.constraints.A)
+        allocation = step.allocation
+        self._worst_actuation_residual = np.maximum(
+            self._worst_actuation_residual, np.abs(allocation.residual)
+        )
+        self._saturated_steps += allocation.saturated
+        self.actuation_msg.data = [
+            t,
+            *step.commands.tolist(),
+            *allocation.residual.tolist(),
+            allocation.n_saturated,
+        ]
+        self.actuation_pub.publish(self.actuation_msg)
+        for pub, command in zip(self.command_pubs, step.commands, strict=True):  # the plant steps on the last
+            pub.publish(Float64(data=float(command)))
 
 
 def main() -> None:

@@ -263,7 +263,12 @@ class ActuatorSet:
         return tau
 
     def force_matrix(
-        self, nu: Array, rho: float, delivered: Array | None = None
+        self,
+        nu: Array,
+        rho: float,
+        delivered: Array | None = None,
+        lower: Array | None = None,
+        upper: Array | None = None,
     ) -> tuple[Array, Array, Array]:
         """The allocation model tau = B f at velocity nu: (B (6, n_f), f_min, f_max).
 
@@ -274,7 +279,11 @@ class ActuatorSet:
         lift, k q times the angle range within stall, with q from the slipstream of the
         delivered thrust when `delivered` is given (what the propeller gives now: the lift
         stays deliverable if the thrust does not drop), else of the maximum thrust (the most
-        the rudder can give: optimistic when the allocated thrust is smaller)."""
+        the rudder can give: optimistic when the allocated thrust is smaller).
+        lower, upper (n_channels,): channel bounds to use instead of the set's (what the
+        channels can reach within a step, ship_controller.actuation.reachable)."""
+        lower = self.lower if lower is None else np.asarray(lower, dtype=float)
+        upper = self.upper if upper is None else np.asarray(upper, dtype=float)
         nu = np.asarray(nu, dtype=float)
         B = np.zeros((6, self.n_forces))
         lo = np.zeros(self.n_forces)
@@ -285,13 +294,13 @@ class ActuatorSet:
             r = np.asarray(a.position, dtype=float)
             if a.kind in ("propeller", "propeller_rudder"):
                 B[:, k] = _column(_EX, r)
-                lo[k], hi[k] = self.lower[it], self.upper[it]
+                lo[k], hi[k] = lower[it], upper[it]
             if a.kind == "tunnel":
                 e = self._tunnel_factor(a, nu)
                 B[:, k] = _column(_EY, r)
-                lo[k], hi[k] = e * self.lower[it], e * self.upper[it]
+                lo[k], hi[k] = e * lower[it], e * upper[it]
             elif a.kind == "azimuth":
-                t_max = max(abs(self.lower[it]), abs(self.upper[it])) / math.sqrt(2.0)
+                t_max = max(abs(lower[it]), abs(upper[it])) / math.sqrt(2.0)
                 B[:, k] = _column(_EX, r)
                 B[:, k + 1] = _column(_EY, r)
                 lo[k : k + 2], hi[k : k + 2] = -t_max, t_max
@@ -299,10 +308,12 @@ class ActuatorSet:
                 j = k + 1 if a.kind == "propeller_rudder" else k
                 thrust = 0.0
                 if a.kind == "propeller_rudder":
-                    thrust = self.upper[it] if delivered is None else float(np.asarray(delivered)[it])
+                    thrust = upper[it] if delivered is None else float(np.asarray(delivered)[it])
                     r = np.asarray(a.rudder_position, dtype=float)
                 kq = self._dynamic_pressure_factor(a, nu, thrust, rho)
-                amin, amax = self._effective_angle_range(a, ia)
+                # the lift of angles beyond stall is the stall's: clip each end (never an empty range)
+                amin = min(max(lower[ia], -a.stall_angle), a.stall_angle)
+                amax = min(max(upper[ia], -a.stall_angle), a.stall_angle)
                 B[:, j] = _column(self._lift_direction(a), r)
                 ends = (kq * amin, kq * amax)
                 lo[j], hi[j] = min(ends) + 0.0, max(ends) + 0.0  # + 0.0: no -0.0 above a +0.0
