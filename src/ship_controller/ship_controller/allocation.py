@@ -14,6 +14,15 @@ force variables f within bounds (ship_plant.actuators.ActuatorSet.force_matrix).
   installed) the fallback is scipy's bounded-variable least squares (`bvls`) on the same
   problem, and if that fails too the clipped pseudo-inverse; `solver` and `fallback` say
   which ran.
+  eps (1e-8 of |W^1/2 B H^-1/2|_F^2) makes f unique where B has a null space (the
+  catamaran's B has rank 5: pitch is 0.85 x surge) and the QP strictly convex; DAQP needs it
+  that large (at 1e-10 it finds the Hessian singular).  Its price, a residual of ~ 1e-7 of
+  tau on a reachable demand, is then taken back: the polish holds the variables at a bound
+  and solves the others by minimum-norm least squares (the eps -> 0 limit); where a
+  projected gradient is still left (eps chose another active set, ~ 1 % of narrow
+  rate-limited boxes), an active-set iteration (the steps of Stark & Parker's BVLS) from
+  there finishes it.  Problems are normalised (each variable by its bound, the objective
+  by its scale) before a solver sees them: their tolerances are absolute.
 * `pseudo_inverse_clip`: Fossen's unconstrained weighted pseudo-inverse, then clipped: the
   reference the QP is measured against.
 * `allocate_constraints`: the fundamental equation for an underactuated ship.  With
@@ -43,6 +52,7 @@ _AUTO_ORDER = ("daqp", "bvls")  # daqp: fastest exact solver in bench/bench_allo
 DEFAULT_REGULARISATION = 1e-8  # eps relative to |W^1/2 B H^-1/2|_F^2 (sum of sigma_i^2): unit-free
 EXACT_TOLERANCE = 1e-6  # |W^1/2 r| <= this * max(|W^1/2 tau|, 1): "exact"
 _BOUND_TOLERANCE = 1e-9  # relative to the box size: "saturated"
+_KKT_TOLERANCE = 1e-12  # projected gradient relative to |Bs^T ts|: no descent left
 
 
 @dataclass(frozen=True)
@@ -206,7 +216,7 @@ def allocate(
         if polish:
             g = _polish(Bs, ts, g, glo, ghi)
             if _descent_left(Bs, ts, g, glo, ghi):  # eps chose another active set than eps -> 0
-                g = _refine(Bn, tn, reg, size, Bs, ts, g, glo, ghi)
+                g = _refine(Bs, ts, g, glo, ghi)
         return _result(B, tau, np.clip(h * g, lo, hi), lo, hi, w, name, k > 0)
     result = pseudo_inverse_clip(B, tau, lo, hi, weights, force_weights)
     return _result(B, tau, result.f, lo, hi, w, "pinv_clip", True)
@@ -343,21 +353,44 @@ def _descent_left(Bs: Array, ts: Array, g: Array, glo: Array, ghi: Array) -> boo
     at_lo, at_hi = g <= glo + tol, g >= ghi - tol
     pg = np.where(at_lo, np.minimum(grad, 0.0), np.where(at_hi, np.maximum(grad, 0.0), grad))
     scale = float(np.linalg.norm(Bs.T @ ts)) + float(np.linalg.norm(Bs)) * float(np.linalg.norm(ts)) * 1e-12
-    return bool(np.max(np.abs(pg)) > 1e-9 * max(scale, np.finfo(float).tiny))
+    return bool(np.max(np.abs(pg)) > _KKT_TOLERANCE * max(scale, np.finfo(float).tiny))
 
 
-def _refine(
-    Bn: Array, tn: Array, reg: Array, size: Array, Bs: Array, ts: Array, g: Array, glo: Array, ghi: Array
-) -> Array:
-    """Bounded least squares (bvls, QR-based, so a far smaller eps) from which to polish again."""
-    try:
-        gn = _solve_bvls(Bn, tn, reg * 1e-6, glo / size, ghi / size)
-    except Exception:  # noqa: BLE001 - keep what we have
-        return g
-    if gn is None:
-        return g
-    trial = _polish(Bs, ts, np.clip(gn * size, glo, ghi), glo, ghi)
-    return trial if np.linalg.norm(Bs @ trial - ts) < np.linalg.norm(Bs @ g - ts) else g
+def _refine(Bs: Array, ts: Array, g: Array, glo: Array, ghi: Array) -> Array:
+    """Bounded least squares of eps = 0 by an active-set iteration (Stark & Parker's BVLS, the
+    Lawson-Hanson steps) started from g's active set: release the held variable whose gradient
+    points most into the box, solve the free ones by minimum-norm least squares, step back to
+    the first bound crossed and hold it; until no held variable wants to move."""
+    n = len(g)
+    span = np.where(np.isfinite(ghi - glo), ghi - glo, 1.0)
+    tol = _BOUND_TOLERANCE * np.maximum(span, 1.0)
+    scale = float(np.linalg.norm(Bs.T @ ts)) + float(np.linalg.norm(Bs)) * float(np.linalg.norm(ts)) * 1e-12
+    threshold = _KKT_TOLERANCE * max(scale, np.finfo(float).tiny)
+    x = g.copy()
+    free = (x > glo + tol) & (x < ghi - tol)
+    for _ in range(4 * n + 4):
+        for _ in range(n + 1):  # least squares on the free set, stepping back into the box
+            if not free.any():
+                break
+            z = x.copy()
+            z[free] = np.linalg.lstsq(Bs[:, free], ts - Bs[:, ~free] @ x[~free], rcond=1e-12)[0]
+            out = free & ((z < glo) | (z > ghi))
+            if not out.any():
+                x = z
+                break
+            d = z - x
+            with np.errstate(divide="ignore", invalid="ignore"):
+                room = np.where(d < 0, (glo - x) / d, np.where(d > 0, (ghi - x) / d, np.inf))
+            alpha = float(np.clip(np.min(room[out]), 0.0, 1.0))
+            x = np.clip(x + alpha * d, glo, ghi)
+            free &= (x > glo + tol) & (x < ghi - tol)
+        grad = Bs.T @ (Bs @ x - ts)
+        want = np.where(~free & (x <= glo + tol), -grad, 0.0) + np.where(~free & (x >= ghi - tol), grad, 0.0)
+        k = int(np.argmax(want))
+        if want[k] <= threshold:
+            break
+        free[k] = True
+    return x if np.linalg.norm(Bs @ x - ts) < np.linalg.norm(Bs @ g - ts) else g
 
 
 @functools.cache

@@ -18,6 +18,8 @@ RHO = 1000.0
 SET = load_actuator_set()
 NU = np.array([1.5, 0.0, 0.0, 0.0, 0.0, 0.0])
 B_CAT, LO_CAT, HI_CAT = SET.force_matrix(NU, RHO)
+VESSEL = load_vessel()
+M_INV = np.linalg.inv(VESSEL.mass_matrix)
 
 
 def problem(seed: int, m: int = 6, n: int = 7):
@@ -56,17 +58,23 @@ def test_bounds_always_held(seed, scale, which):
         assert result.residual == pytest.approx(B @ result.f - tau)
 
 
-@settings(max_examples=300, deadline=None)
-@given(st.integers(0, 2**32 - 1), st.sampled_from(["catamaran", "random", "wide"]))
+@settings(max_examples=500, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from(["catamaran", "random", "wide", "rate-limited"]))
 def test_exact_when_feasible(seed, which):
     rng, B, lo, hi = problem(seed, n=12 if which == "wide" else 7)
+    weights = None
     if which == "catamaran":
         B, lo, hi = B_CAT, LO_CAT, HI_CAT
+    if which == "rate-limited":  # a narrow box about the present force, weights M^-1 (as the controller)
+        now = rng.uniform(LO_CAT, HI_CAT)
+        step = (HI_CAT - LO_CAT) * rng.uniform(1e-4, 1e-2)
+        B, lo, hi = B_CAT, np.maximum(LO_CAT, now - step), np.minimum(HI_CAT, now + step)
+        weights = np.diag(M_INV).copy()
     f0 = rng.uniform(lo, hi)
     tau = B @ f0
-    result = allocate(B, tau, lo, hi)
+    result = allocate(B, tau, lo, hi, weights=weights)
     assert result.exact
-    assert np.linalg.norm(result.residual) <= 1e-6 * np.linalg.norm(tau) + 1e-9
+    assert np.linalg.norm(result.residual) <= 1e-9 * np.linalg.norm(tau) + 1e-9
     assert not result.fallback and result.solver == al._installed_auto()
 
 
@@ -134,10 +142,6 @@ def test_qp_beats_pseudo_inverse_clip_on_infeasible_demands():
 
 
 # -- the constraint-space solve --------------------------------------------------------------
-VESSEL = load_vessel()
-M_INV = np.linalg.inv(VESSEL.mass_matrix)
-
-
 def without_fins():
     import yaml
 
