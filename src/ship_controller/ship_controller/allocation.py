@@ -19,7 +19,7 @@ force variables f within bounds (ship_plant.actuators.ActuatorSet.force_matrix).
   that large (at 1e-10 it finds the Hessian singular).  Its price, a residual of ~ 1e-7 of
   tau on a reachable demand, is then taken back: the polish holds the variables at a bound
   and solves the others by minimum-norm least squares (the eps -> 0 limit); where a
-  projected gradient is still left (eps chose another active set, ~ 1 % of narrow
+  projected gradient is still left (eps chose another active set, 1-3 % of narrow
   rate-limited boxes), an active-set iteration (the steps of Stark & Parker's BVLS) from
   there finishes it.  Problems are normalised (each variable by its bound, the objective
   by its scale) before a solver sees them: their tolerances are absolute.

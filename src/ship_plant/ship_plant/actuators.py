@@ -119,8 +119,10 @@ _FORCE_VARIABLES: dict[str, tuple[str, ...]] = {
 
 
 def _column(direction: Array, position: Array) -> Array:
-    """The wrench [d; r x d] of a unit force along direction at position."""
-    return np.concatenate([direction, np.cross(position, direction)])
+    """The wrench [d; r x d] of a unit force along direction at position (np.cross is slow)."""
+    dx, dy, dz = direction[0], direction[1], direction[2]
+    rx, ry, rz = position[0], position[1], position[2]
+    return np.array([dx, dy, dz, ry * dz - rz * dy, rz * dx - rx * dz, rx * dy - ry * dx])
 
 
 _EX = np.array([1.0, 0.0, 0.0])
