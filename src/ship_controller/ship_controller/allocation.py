@@ -214,9 +214,7 @@ def allocate(
             continue
         g = np.clip(gn * size, glo, ghi)  # the solvers hold the box to their tolerance; make it exact
         if polish:
-            g = _polish(Bs, ts, g, glo, ghi)
-            if _descent_left(Bs, ts, g, glo, ghi):  # eps chose another active set than eps -> 0
-                g = _refine(Bs, ts, g, glo, ghi)
+            g = _finish(Bs, ts, g, glo, ghi)
         return _result(B, tau, np.clip(h * g, lo, hi), lo, hi, w, name, k > 0)
     result = pseudo_inverse_clip(B, tau, lo, hi, weights, force_weights)
     return _result(B, tau, result.f, lo, hi, w, "pinv_clip", True)
@@ -329,31 +327,33 @@ _SOLVE = {
 }
 
 
-def _polish(Bs: Array, ts: Array, g: Array, glo: Array, ghi: Array) -> Array:
-    """The variables at a bound held, the free ones by the minimum-norm least squares of the rest."""
-    span = np.where(np.isfinite(ghi - glo), ghi - glo, 1.0)
-    tol = _BOUND_TOLERANCE * np.maximum(span, 1.0)
-    free = (g > glo + tol) & (g < ghi - tol)
-    if not free.any():
-        return g
-    held = np.where(free, 0.0, g)
-    trial = held.copy()
-    trial[free] = np.linalg.lstsq(Bs[:, free], ts - Bs @ held, rcond=1e-12)[0]  # minimum norm (gelsd)
-    if np.any(trial < glo) or np.any(trial > ghi):
-        return g
-    before, after = np.linalg.norm(Bs @ g - ts), np.linalg.norm(Bs @ trial - ts)
-    return trial if after <= before * (1 + 1e-12) + 1e-300 else g
+def _finish(Bs: Array, ts: Array, g: Array, glo: Array, ghi: Array) -> Array:
+    """The eps -> 0 limit of the QP's g: polish, then refine if a descent direction is left.
 
-
-def _descent_left(Bs: Array, ts: Array, g: Array, glo: Array, ghi: Array) -> bool:
-    """Whether the residual |Bs g - ts| still falls along a direction into the box (KKT of eps = 0)."""
-    grad = Bs.T @ (Bs @ g - ts)
-    span = np.where(np.isfinite(ghi - glo), ghi - glo, 1.0)
-    tol = _BOUND_TOLERANCE * np.maximum(span, 1.0)
+    Polish: the variables at a bound held, the free ones by the minimum-norm least squares of
+    the rest, kept where it stays in the box and is no worse.  Then the KKT conditions of
+    min |Bs g - ts| over the box (the projected gradient ~ 0); if they fail, `_refine`."""
+    tol = _BOUND_TOLERANCE * np.maximum(np.where(np.isfinite(ghi - glo), ghi - glo, 1.0), 1.0)
     at_lo, at_hi = g <= glo + tol, g >= ghi - tol
+    free = ~(at_lo | at_hi)
+    x = g
+    if free.any():
+        held = np.where(free, 0.0, g)
+        trial = held.copy()
+        trial[free] = np.linalg.lstsq(Bs[:, free], ts - Bs @ held, rcond=1e-12)[0]  # minimum norm (gelsd)
+        if not ((trial < glo).any() or (trial > ghi).any()):
+            r_trial, r_g = Bs @ trial - ts, Bs @ g - ts
+            if r_trial @ r_trial <= (r_g @ r_g) * (1 + 2e-12) + 1e-300:
+                x = trial
+                if free.all():
+                    return x  # the unconstrained minimum-norm least squares, inside the box
+    grad = Bs.T @ (Bs @ x - ts)
     pg = np.where(at_lo, np.minimum(grad, 0.0), np.where(at_hi, np.maximum(grad, 0.0), grad))
-    scale = float(np.linalg.norm(Bs.T @ ts)) + float(np.linalg.norm(Bs)) * float(np.linalg.norm(ts)) * 1e-12
-    return bool(np.max(np.abs(pg)) > _KKT_TOLERANCE * max(scale, np.finfo(float).tiny))
+    bts = Bs.T @ ts
+    threshold = _KKT_TOLERANCE * max(float(np.sqrt(bts @ bts)), np.finfo(float).tiny)
+    if float(np.max(np.abs(pg))) <= threshold:
+        return x
+    return _refine(Bs, ts, x, glo, ghi)  # eps chose another active set than eps -> 0
 
 
 def _refine(Bs: Array, ts: Array, g: Array, glo: Array, ghi: Array) -> Array:
@@ -364,8 +364,8 @@ def _refine(Bs: Array, ts: Array, g: Array, glo: Array, ghi: Array) -> Array:
     n = len(g)
     span = np.where(np.isfinite(ghi - glo), ghi - glo, 1.0)
     tol = _BOUND_TOLERANCE * np.maximum(span, 1.0)
-    scale = float(np.linalg.norm(Bs.T @ ts)) + float(np.linalg.norm(Bs)) * float(np.linalg.norm(ts)) * 1e-12
-    threshold = _KKT_TOLERANCE * max(scale, np.finfo(float).tiny)
+    bts = Bs.T @ ts
+    threshold = _KKT_TOLERANCE * max(float(np.sqrt(bts @ bts)), np.finfo(float).tiny)
     x = g.copy()
     free = (x > glo + tol) & (x < ghi - tol)
     for _ in range(4 * n + 4):
