@@ -66,8 +66,8 @@
 #   control", Annual Reviews in Control 36); time constant 0.1 s (assumed, hydraulic);
 #   centre of pressure at mid-span, y = +-(s/2 + B_h/2 + 0.4) = +-3.495 m, z = 1.0 m (bilge).
 #   What they can do: the pair at full angle gives a roll moment
-#   2 * 1/2 rho A C_L_alpha alpha_max u^2 y = 2.38 kN m at 1 m/s, 21.4 kN m at 3 m/s,
-#   a steady heel of 0.06 deg and 0.53 deg against rho g nabla GM_T = 2.30e6 N m/rad.
+#   2 * 1/2 rho A C_L_alpha alpha_max u^2 y = 2.69 kN m at 1 m/s, 24.2 kN m at 3 m/s,
+#   a steady heel of 0.07 deg and 0.60 deg against rho g nabla GM_T = 2.30e6 N m/rad.
 
 actuators:
   - name: port
