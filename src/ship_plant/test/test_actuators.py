@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import copy
+import importlib.util
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,6 +28,15 @@ RHO = 1000.0
 
 def by_name(name: str) -> dict:
     return next(a for a in RAW["actuators"] if a["name"] == name)
+
+
+def _michell():
+    """catamaran.yaml's wave-resistance estimate, as test_vessel_parameters computes it."""
+    path = Path(__file__).with_name("test_vessel_parameters.py")
+    spec = importlib.util.spec_from_file_location("_vessel_tests_for_actuators", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module._michell_wave_resistance
 
 
 def helmbold(aspect: float) -> float:
@@ -67,9 +78,17 @@ def test_shipped_numbers_follow_from_their_formulas():
     assert port["stall_angle"] == pytest.approx(1.3 / helmbold(aspect), rel=1e-4)
     assert port["angle"]["max"] == pytest.approx(math.radians(35), rel=1e-5)
     assert port["angle"]["max_rate"] == pytest.approx(math.radians(65 / 28), rel=1e-4)  # SOLAS
-    # propeller: 12.7 kgf/kW of 200 kW, under Waertsilae's 0.9 (D P)^(2/3) kN
-    assert port["thrust"]["max"] / 9.81 / 200 == pytest.approx(12.74, abs=0.01)
-    assert port["thrust"]["max"] < 0.9 * (port["propeller_diameter"] * 200) ** (2 / 3) * 1e3
+    # propeller: the power for Fn 0.5 with catamaran.yaml's resistance (fit + Michell), eta_D 0.55,
+    # 15 % margin, in two; thrust 12.4 kgf/kW, within 10-13 and under Waertsilae's 0.9 (D P)^(2/3) kN
+    U = 0.5 * math.sqrt(v["gravity"] * L)
+    R = v.linear_damping[0] * U + v.quadratic_damping[0] * U**2 + _michell()(v, U)
+    assert R == pytest.approx(23.65e3, rel=1e-3)
+    power = R * U / 0.55 * 1.15 / 2 / 1e3
+    assert power == pytest.approx(165, abs=1)
+    kgf_per_kw = port["thrust"]["max"] / 9.81 / 165
+    assert 10 <= kgf_per_kw <= 13 and kgf_per_kw == pytest.approx(12.36, abs=0.01)
+    assert port["thrust"]["max"] < 0.9 * (port["propeller_diameter"] * 165) ** (2 / 3) * 1e3
+    assert 2 * port["thrust"]["max"] > R
     assert port["thrust"]["min"] == pytest.approx(-0.6 * port["thrust"]["max"])
     # tunnel: 0.7 kW/m^2 of lateral windage at 12 kgf/kW, rounded to 0.5 kN
     assert bow["thrust"]["max"] == pytest.approx(round(0.7 * v["lateral_area"] * 12 * 9.81 / 500) * 500)

@@ -8,22 +8,27 @@
 # hull spacing s = 4.48028 m (demi-hull centrelines at y = +-s/2 = +-2.24014 m), lateral
 # windage A_L = 54.38 m^2, stern at x = -L/2 = -9 m.
 #
-# Propulsion power.  The plant's own resistance at 10 kn (5.144 m/s),
-#   R = X_u u + X_uu u^2 = 1815 * 5.144 + 1136.97 * 5.144^2 = 39.4 kN,  P_E = R u = 203 kW,
-# and a propulsive efficiency eta_D = 0.55 (twin open FPP, assumed) give P_D = 369 kW:
-# 2 x 200 kW delivered.  (Comparable, faster craft carry more: e.g. a 25 m Incat Crowther
-# passenger catamaran has 2 x 970 kW for 27 kn, ship-technology.com.)
-# Bollard thrust of one 200 kW propeller of D = 0.9 m:
+# Propulsion power, for a design speed at the resistance hump, Fn = 0.5
+# (U = 0.5 sqrt(g L) = 6.644 m/s, 12.9 kn; displacement catamarans are driven below it,
+# Insel & Molland 1992, "An investigation into the resistance components of high speed
+# displacement catamarans", Trans. RINA 134).  catamaran.yaml's resistance there:
+#   R_F = d1 U + q1 U^2 = 42.3294 * 6.644 + 158.243 * 6.644^2 = 7.27 kN (its ITTC-57 fit,
+#   extrapolated from 4 m/s) plus its Michell wave-resistance estimate R_W = 16.39 kN
+#   (test_vessel_parameters._michell_wave_resistance at 6.644 m/s): R = 23.65 kN,
+#   P_E = R U = 157 kW; eta_D = 0.55 (twin open FPP, assumed) and a 15 % sea margin:
+#   P_D = 157 / 0.55 * 1.15 = 329 kW: 2 x 165 kW delivered.
+# Bollard thrust of one 165 kW propeller of D = 0.9 m:
+#   the rule of thumb 10-13 kgf/kW for open fixed-pitch propellers: 16.2-21.0 kN;
 #   Waertsilae's estimate T = k1 (D P_D)^(2/3) kN, k1 = 0.9, open propeller (Waertsilae
-#   encyclopedia, "bollard pull"): 0.9 (0.9 * 200)^(2/3) = 28.7 kN (14.6 kgf/kW);
-#   the rule of thumb 10-13 kgf/kW for open fixed-pitch propellers: 19.6-25.5 kN.
-#   We take 25.0 kN (12.7 kgf/kW), the overlap's conservative end, held at every speed
-#   (optimistic at speed: the thrust of a fixed-power propeller falls with advance speed).
-# Astern: 0.6 of ahead, -15 kN (assumed: a fixed-pitch propeller designed for ahead gives
+#   encyclopedia, "bollard pull"): 0.9 (0.9 * 165)^(2/3) = 25.2 kN (15.6 kgf/kW), above it.
+#   We take 20.0 kN (12.4 kgf/kW), held at every speed (optimistic at speed: the thrust of
+#   a fixed-power propeller falls with advance speed; at Fn 0.5 the two give 40 kN against
+#   R = 23.7 kN).
+# Astern: 0.6 of ahead, -12 kN (assumed: a fixed-pitch propeller designed for ahead gives
 #   about 60-70 % astern).
 # Propeller diameter D = 0.9 m = 0.68 T (assumed: tip at the baseline, z = 0.85 + 0.45 = 1.30 m).
 # Thrust dynamics: time constant 2.0 s (of the 1-3 s range of diesel + fixed-pitch propeller
-#   spin-up; assumed), rate 5 kN/s (idle to full thrust in 5 s; assumed).
+#   spin-up; assumed), rate 4 kN/s (idle to full thrust in 5 s; assumed).
 #
 # Rudders, one per demi-hull in the propeller's slipstream:
 #   area, Det Norske Veritas' minimum A_R = T L / 100 (1 + 25 (B/L)^2) (quoted in Molland &
@@ -78,7 +83,7 @@ actuators:
     rudder_area: 0.2934                     # m^2, DNV A_R per demi-hull (above)
     lift_slope: 3.2069                      # 1/rad, Helmbold, Lambda = 2.761
     stall_angle: 0.40538                    # rad, C_L,max 1.3 / C_L_delta
-    thrust: {min: -15000.0, max: 25000.0, time_constant: 2.0, max_rate: 5000.0}   # N, s, N/s
+    thrust: {min: -12000.0, max: 20000.0, time_constant: 2.0, max_rate: 4000.0}   # N, s, N/s
     angle: {min: -0.610865, max: 0.610865, time_constant: 0.5, max_rate: 0.040517}  # rad, s, rad/s (SOLAS)
   - name: starboard
     kind: propeller_rudder
@@ -88,7 +93,7 @@ actuators:
     rudder_area: 0.2934
     lift_slope: 3.2069
     stall_angle: 0.40538
-    thrust: {min: -15000.0, max: 25000.0, time_constant: 2.0, max_rate: 5000.0}
+    thrust: {min: -12000.0, max: 20000.0, time_constant: 2.0, max_rate: 4000.0}
     angle: {min: -0.610865, max: 0.610865, time_constant: 0.5, max_rate: 0.040517}
   - name: bow
     kind: tunnel
