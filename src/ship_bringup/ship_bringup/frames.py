@@ -222,6 +222,40 @@ def _marker(
     )
 
 
+def checked_path_file(expression: str) -> Path:
+    """The file that says `expression` was checked as a path (path_function) before: named by a
+    digest of the expression and of the parser's source (ship_controller's expressions.py,
+    constraints.py), in $XDG_CACHE_HOME (~/.cache)/ship_sil/paths."""
+    import hashlib
+    import importlib.util
+    import os
+
+    digest = hashlib.sha256(expression.encode() + b"\0")
+    folder = Path(importlib.util.find_spec("ship_controller").origin).parent
+    for name in ("expressions.py", "constraints.py"):
+        digest.update((folder / name).read_bytes())
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "ship_sil" / "paths" / digest.hexdigest()
+
+
+def check_path_expression(expression: str) -> None:
+    """Raise ValueError unless `expression` is a path (path_function); a pass is remembered
+    (checked_path_file), so a recorder drawing a path checked before imports no sympy at its
+    start (0.5 s): the marker is drawn, and sympy imported, at the first odometry."""
+    import contextlib
+
+    marker = None
+    with contextlib.suppress(OSError):
+        marker = checked_path_file(expression)
+        if marker.exists():
+            return
+    path_function(expression)
+    if marker is not None:
+        with contextlib.suppress(OSError):
+            marker.parent.mkdir(parents=True, exist_ok=True)
+            marker.write_text(expression)
+
+
 def path_function(expression: str):
     """f(x, y) of the controller's constraint expression, vectorised (numpy), and its gradient.
 
@@ -448,7 +482,7 @@ class BagFrames:
         self.path_expression = path_expression
         self.vessel = load_vessel(vessel_file or None)
         if path_expression:
-            path_function(path_expression)  # fails now, naming the expression, not at the first step
+            check_path_expression(path_expression)  # fails now, naming the expression, not at the first step
         self.topics = frame_topics(namespace)
         if not path_expression:
             del self.topics[resolve(PATH_MARKER_TOPIC, namespace)]

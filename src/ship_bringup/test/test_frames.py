@@ -196,3 +196,20 @@ def test_bag_frames_writes_static_messages_once_then_a_transform_per_odometry():
     assert "/ship/visualization/path" not in frames.BagFrames("/ship").topics
     with pytest.raises(ValueError, match="path"):
         frames.BagFrames("/ship", "x**2 -")
+
+
+def test_a_path_checked_before_is_not_parsed_again_at_start(tmp_path, monkeypatch):
+    """The recorder's start: a pass is remembered, a failure is not (no sympy for a known path)."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    frames.check_path_expression("x**2 - y")
+    assert frames.checked_path_file("x**2 - y").exists()
+    with pytest.raises(ValueError):
+        frames.check_path_expression("x**2 -")
+    assert not frames.checked_path_file("x**2 -").exists()
+
+    def parse(_):
+        raise AssertionError("parsed again")
+
+    monkeypatch.setattr(frames, "path_function", parse)
+    frames.check_path_expression("x**2 - y")
+    assert "/ship/visualization/path" in frames.BagFrames("/ship", "x**2 - y").topics

@@ -42,7 +42,6 @@ import importlib.util
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import lsq_linear
 
 Array = np.ndarray
 
@@ -307,12 +306,16 @@ def _stacked(Bs: Array, ts: Array, reg: Array) -> tuple[Array, Array]:
 
 
 def _solve_bvls(Bs: Array, ts: Array, reg: Array, glo: Array, ghi: Array) -> Array | None:
+    from scipy.optimize import lsq_linear  # here, not at import: scipy.optimize is 0.6 s of a node's start
+
     As, bs = _stacked(Bs, ts, reg)
     res = lsq_linear(As, bs, bounds=(glo, ghi), method="bvls", tol=1e-12)
     return res.x if res.status >= 0 else None
 
 
 def _solve_trf(Bs: Array, ts: Array, reg: Array, glo: Array, ghi: Array) -> Array | None:
+    from scipy.optimize import lsq_linear
+
     As, bs = _stacked(Bs, ts, reg)
     res = lsq_linear(As, bs, bounds=(glo, ghi), method="trf", tol=1e-12, lsmr_tol="auto")
     return res.x if res.status >= 0 else None
