@@ -45,7 +45,7 @@ from ship_plant.interface import DEFAULT_NAMESPACE, SHUTDOWN, SPIN_POLL_S, decla
 
 from .bag_recovery import BagError, ChunkedMcapBag
 from .frames import BagFrames
-from .topics import PLANT_ONLY, PUBLISHED_BY, TOPIC_TYPES
+from .topics import PLANT_ONLY, PUBLISHED_BY, actuator_topics
 
 STORAGES = ("mcap", "sqlite3")
 NS_PER_S = 1_000_000_000
@@ -200,6 +200,13 @@ class RecorderNode(Node):
             "path_expression", "", "f(x, y) = 0 of the path marker (the controller's path); empty: none"
         )
         vessel_file = d("vessel_file", "", "vessel file of the hull marker; empty: the packaged catamaran")
+        actuated = d(
+            "record_actuators",
+            False,
+            "also record the actuator topics (the plant's control_input 'actuators'): the commands, "
+            "actuators/delivered, actuators/wrench, control/actuation",
+        )
+        actuator_file = d("actuator_file", "", "record_actuators: the actuator set; empty: the catamaran's")
         if not output:
             raise ValueError("parameter 'output_dir': must name the bag folder to write")
         unknown = set(clients) - set(PUBLISHED_BY) - {"plant"}
@@ -224,8 +231,13 @@ class RecorderNode(Node):
         self.rejected: dict[tuple[str, str], int] = {}  # (topic, reason) -> messages not written as sent
         self._last_log: dict[tuple[str, str], float] = {}
         self.latest_stamp_ns = 0
-        self.client_topics = [t for c in clients for t in PUBLISHED_BY[c]]
-        self.plant_topics = list(reversed(list(PUBLISHED_BY["plant"])))  # odom last: it starts the plant
+        published_by = {node: dict(topics) for node, topics in PUBLISHED_BY.items()}
+        if actuated:
+            for node, topics in actuator_topics(actuator_file).items():
+                published_by[node] |= topics  # reversed below: the plant's odom stays last
+        self.topic_types = {t: m for topics in published_by.values() for t, m in topics.items()}
+        self.client_topics = [t for c in clients for t in published_by[c]]
+        self.plant_topics = list(reversed(list(published_by["plant"])))  # odom last: it starts the plant
         self.plant_subscribed = False
         self.started = self._last_check = time.monotonic()
         self.timer = self.create_timer(0.02, self._advance)
@@ -289,7 +301,7 @@ class RecorderNode(Node):
         waited = time.monotonic() - self.started
         late = waited >= self.startup_timeout
         for topic in self.client_topics:
-            self.record(topic, TOPIC_TYPES[topic], wait=not late)
+            self.record(topic, self.topic_types[topic], wait=not late)
         unmatched = [
             self.resolve_topic_name(t)
             for t in self.client_topics
@@ -299,7 +311,7 @@ class RecorderNode(Node):
         if unmatched and not late:
             return
         for topic in self.plant_topics:  # in order, each once it has a publisher
-            if not self.record(topic, TOPIC_TYPES[topic], wait=not late):
+            if not self.record(topic, self.topic_types[topic], wait=not late):
                 return
         if unmatched:
             topics = ", ".join(unmatched)

@@ -118,6 +118,10 @@ def run(
             overrides["recorder"]["path_expression"] = str(path["expression"])
         if scenario.parameters.get("plant", {}).get("vessel_file"):
             overrides["recorder"]["vessel_file"] = str(scenario.parameters["plant"]["vessel_file"])
+        if scenario.parameters.get("plant", {}).get("control_input") == "actuators":
+            overrides["recorder"]["record_actuators"] = True
+            if scenario.parameters["plant"].get("actuator_file"):
+                overrides["recorder"]["actuator_file"] = str(scenario.parameters["plant"]["actuator_file"])
     # The plant waits for the recorder (it hears odom, answers nothing) as for its clients.
     overrides["plant"]["observers"] = int("recorder" in scenario.nodes)
     if programs and "recorder" in scenario.nodes and "startup_timeout" not in scenario.parameters["recorder"]:

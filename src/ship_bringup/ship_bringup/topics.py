@@ -22,6 +22,29 @@ PUBLISHED_BY = {
         "disturbance/analysis": "std_msgs/msg/Float64MultiArray",
     },
 }
+# The topics of a run with real actuators (plant control_input 'actuators'), by publisher,
+# besides each actuator channel's std_msgs/Float64 command (controller, actuator_topics).
+ACTUATED_PUBLISHED_BY = {
+    "plant": {
+        "actuators/delivered": "sensor_msgs/msg/JointState",
+        "actuators/wrench": "geometry_msgs/msg/WrenchStamped",
+    },
+    "controller": {"control/actuation": "std_msgs/msg/Float64MultiArray"},
+}
+COMMAND_TYPE = "std_msgs/msg/Float64"
+
+
+def actuator_topics(actuator_file: str = "") -> dict[str, dict[str, str]]:
+    """ACTUATED_PUBLISHED_BY with the command topics of the actuator set's channels."""
+    from ship_plant.actuators import load_actuator_set  # only for actuated runs
+
+    commands = {c.topic: COMMAND_TYPE for c in load_actuator_set(actuator_file).channels}
+    return {
+        "plant": dict(ACTUATED_PUBLISHED_BY["plant"]),
+        "controller": ACTUATED_PUBLISHED_BY["controller"] | commands,
+    }
+
+
 # Only the plant may publish these: the recorder writes them only while it is their sole publisher.
 PLANT_ONLY = frozenset({"odom", "/clock"})
 TOPIC_TYPES = {topic: msgtype for topics in PUBLISHED_BY.values() for topic, msgtype in topics.items()}

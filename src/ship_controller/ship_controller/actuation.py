@@ -78,13 +78,28 @@ class Actuation:
     which each command is held."""
 
     def __init__(
-        self, actuators: ActuatorSet, mode: str, M_inv: Array, rho: float, dt: float, solver: str = "auto"
+        self,
+        actuators: ActuatorSet,
+        mode: str,
+        M_inv: Array,
+        rho: float,
+        dt: float,
+        solver: str = "auto",
+        constraint_weights: Array | None = None,
     ) -> None:
         if mode not in ACTUATION_MODES:
             raise ValueError(f"actuation mode must be one of {ACTUATION_MODES}, got {mode!r}")
         self.actuators, self.mode, self.rho, self.dt, self.solver = actuators, mode, rho, dt, solver
         self.M_inv = np.asarray(M_inv, dtype=float)
         self.weights = np.diag(self.M_inv).copy()
+        # mode constraints: each row's priority (1 each by default), applied to rows
+        # equilibrated as the fundamental equation's are (|A_i M^-1/2| = 1), so a weight is
+        # unit-free: 1e-3 on roll asks the path rows first where both cannot be met
+        self.constraint_weights = (
+            None if constraint_weights is None else np.asarray(constraint_weights, float)
+        )
+        eigenvalues, vectors = np.linalg.eigh(0.5 * (self.M_inv + self.M_inv.T))
+        self._M_inv_half = (vectors * np.sqrt(eigenvalues)) @ vectors.T
         self.delivered = actuators.initial()  # the plant's actuators, as modelled here
         # each propeller_rudder's thrust: its channel and its force variable (the same value)
         rudders = [a for a in actuators.actuators if a.kind == "propeller_rudder"]
@@ -103,8 +118,12 @@ class Actuation:
         if A is None:
             raise ValueError("actuation mode 'constraints' needs the constraint rows A")
         A = np.asarray(A, dtype=float)
+        norms = np.linalg.norm(A @ self._M_inv_half, axis=1)
+        row_weights = 1.0 / np.where(norms > 0, norms, 1.0) ** 2
+        if self.constraint_weights is not None:
+            row_weights = row_weights * self.constraint_weights
         return allocate_constraints(
-            A, self.M_inv, B, A @ (self.M_inv @ tau), f_min, f_max, solver=self.solver
+            A, self.M_inv, B, A @ (self.M_inv @ tau), f_min, f_max, weights=row_weights, solver=self.solver
         )
 
     def step(self, tau: Array, nu: Array, A: Array | None = None) -> ActuationStep:

@@ -227,8 +227,20 @@ class ControllerNode(Node):
         solver = d("actuation.solver", "auto", "the allocation's QP solver", choices=("auto", *SOLVERS))
         if mode == "none":
             return None
+        weights = [
+            d(
+                f"actuation.weights.{name}",
+                1.0,
+                "mode constraints: this constraint's priority where not all can be met (rows "
+                "equilibrated, so unit-free)",
+                1e-9,
+                1e9,
+            )
+            for name in self.compiled.names
+        ]
         rho = float(nominal.vessel["rho_water"])
-        return Actuation(load_actuator_set(actuator_file), mode, np.linalg.inv(nominal.M), rho, dt, solver)
+        actuators = load_actuator_set(actuator_file)
+        return Actuation(actuators, mode, np.linalg.inv(nominal.M), rho, dt, solver, np.array(weights))
 
     def _actuation_labels(self) -> list[str]:
         """The labels of control/actuation's data, in order."""
