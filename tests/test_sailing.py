@@ -60,9 +60,20 @@ def test_nominal_sailing_meets_the_bounds(sailed):
     assert m["heading_angle_error"]["late_max_abs"] <= 1e-4
     assert m["path"]["roll_late_max_abs_rad"] <= 1e-6
     assert m["roll_error"]["late_max_abs"] <= 1e-6
-    # Started on the tangent at speed, Q^c is about the hull's own resistance at 1 m/s
-    # (1815 + 1137 N of surge damping): believable, not the 9.2e5 N of a start 80 deg off.
-    assert 2.5e3 < m["path"]["constraint_wrench_peak"] < 5e3
+    # Started on the tangent at speed (x = 3, u = U = 1 m/s, v = 0, r = U kappa = 8.886e-3 rad/s),
+    # every constraint error is zero at step 0 and Q^c is what the nominal hull needs to follow
+    # the curve (catamaran.yaml damping, added_mass; m = 33 t, z_g = -0.29 m):
+    #   surge  X = d1 u + q1 u^2 = 42.33 + 158.24                           =   201 N (its resistance)
+    #   sway   Y = (m + A11) u r = 36300 * 8.886e-3                         =   323 N
+    #   roll   K = m |z_g| u r                                              =    85 N m
+    #   yaw    N = N_r r + N_rr r^2 + M66 r_dot = 2496 + 345 - 3993          = -1152 N m,
+    # M66 = I_z + A66 = 2.809e6 kg m^2 and r_dot = U^2 dkappa/ds = -24 x U^2 / (1 + 4x^2)^3
+    # = -1.421e-3 rad/s^2 (the turn slows: kappa falls along y = x^2).  |Q^c| = 1216 at t = 0,
+    # its peak.  +-40 % of it: passes a few tens of % change of N_r or A66 (which move N by
+    # their share), fails the old hull's 3.0e3 (2952 N of surge resistance), a Q^c with the yaw
+    # damping but not the turn's slowing (2.87e3) or the reverse (4.01e3), and the 9.2e5 of a
+    # start 80 deg off the tangent.
+    assert 0.6 * 1216 < m["path"]["constraint_wrench_peak"] < 1.4 * 1216
     assert m["control/uncertainty_wrench_norm"]["peak"] == 0.0
 
 

@@ -7,9 +7,12 @@
 # starts on it, at x = 3, y = 9, heading along the tangent (1, 6)/sqrt(37) (direction -1:
 # outwards, x growing; the curvature falls from 2/37^1.5 = 8.9e-3 1/m), moving at the set
 # speed and turning at the tangent's rate r = U kappa = 8.886e-3 rad/s.  Then Q^c is what
-# the hull needs: 2.95 kN of surge (its resistance at 1 m/s, X_u + X_uu = 1815 + 1137 N)
-# plus a few hundred N and N m to turn; peak |Q^c| 3.0e3.  Started at rest or 80 deg off the
-# tangent the same gains ask for tens to hundreds of kN: start on the tangent.
+# the hull needs (catamaran.yaml damping): 201 N of surge (its resistance at 1 m/s,
+# d1 u + q1 u^2 = 42.3 + 158.2 N), 323 N of sway ((m + A11) u r) and 85 N m of roll to turn,
+# and in yaw N_r r + N_rr r^2 = 2496 + 345 = 2841 N m less the 3993 N m the turn's slowing
+# gives back (M66 r_dot, r_dot = U^2 dkappa/ds = -1.42e-3 rad/s^2): -1152 N m; peak |Q^c|
+# 1.22e3, at the start.  Started at rest or 80 deg off the tangent the same gains ask for
+# tens to hundreds of kN: start on the tangent.
 /**/plant:
   ros__parameters:
     dt: 0.01

@@ -4,11 +4,12 @@
 # on the actual catamaran (deltaM 20 %, deltaQ 30 %), Q^u on.  The controller knows neither
 # the current nor the model error.  Starts on the centreline at x = y = 0 (where it is
 # straight: r = 0), heading along the tangent (1, 0.3927)/|.| = 0.3742 rad, at 1.5 m/s.
-# What Q^c has to give is the nominal hull's own resistance: in surge 1815 * 1.5 + 1137 *
-# 1.5^2 = 5.3 kN; in yaw, at the bend's greatest turn rate r = U kappa = 0.046 rad/s,
-# N_r r + N_rr r^2 = 17.6 kN m (the strip-theory N_rr = 4.4e6 N m s^2 dominates; a 15 m
-# radius bend would ask 62 kN m).  The current raises the water speed to 2.3 m/s and Q^u
-# carries the difference the controller does not know.
+# What Q^c has to give is the nominal hull's own resistance (catamaran.yaml damping): in surge
+# d1 u + q1 u^2 = 42.3 * 1.5 + 158.2 * 1.5^2 = 63 + 356 = 0.42 kN; in yaw, at the bend's
+# greatest turn rate r = U kappa = 0.046 rad/s, N_r r + N_rr r^2 = 280879 * 0.0463 +
+# 4.363e6 * 0.0463^2 = 13.0 + 9.3 = 22.3 kN m (a 15 m radius bend would ask 28.1 + 43.6 =
+# 71.7 kN m).  The current raises the water speed to 2.3 m/s and Q^u carries the difference
+# the controller does not know.
 /**/plant:
   ros__parameters:
     dt: 0.01
