@@ -23,7 +23,9 @@ child frame into the parent: p_parent = R(q) p_child + t.
 
 from __future__ import annotations
 
+import functools
 import struct
+import threading
 from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
@@ -256,6 +258,7 @@ def check_path_expression(expression: str) -> None:
             marker.write_text(expression)
 
 
+@functools.lru_cache(maxsize=16)
 def path_function(expression: str):
     """f(x, y) of the controller's constraint expression, vectorised (numpy), and its gradient.
 
@@ -461,6 +464,14 @@ def layout_topics(layout: dict) -> set[str]:
 # --- what a recorder calls -----------------------------------------------------------------
 
 
+def _quietly(function, *args) -> None:
+    """function(*args) in a thread, its exception dropped (the caller's own call raises it again)."""
+    try:
+        function(*args)
+    except Exception:  # noqa: BLE001 (raised again where it is used)
+        pass
+
+
 class BagFrames:
     """The frame messages of one recording: /tf_static and the markers at the first odometry,
     a /tf per odometry.
@@ -481,8 +492,15 @@ class BagFrames:
         self.namespace = namespace
         self.path_expression = path_expression
         self.vessel = load_vessel(vessel_file or None)
+        self._path_ready: threading.Thread | None = None
         if path_expression:
             check_path_expression(path_expression)  # fails now, naming the expression, not at the first step
+            # sympy and the path's functions while the recorder waits for the graph, not in the
+            # first odometry's callback (a callback that long made the recorder trail the run)
+            self._path_ready = threading.Thread(
+                target=_quietly, args=(path_function, path_expression), name="path_function", daemon=True
+            )
+            self._path_ready.start()
         self.topics = frame_topics(namespace)
         if not path_expression:
             del self.topics[resolve(PATH_MARKER_TOPIC, namespace)]
@@ -495,6 +513,8 @@ class BagFrames:
         out = []
         if not self.started:
             self.started = True
+            if self._path_ready is not None:
+                self._path_ready.join()
             p = odom.pose.pose.position
             static = static_messages(
                 self.namespace,

@@ -174,6 +174,7 @@ class _Topic:
     offered: list = field(default_factory=list)
     written: int = 0
     unmatched_checks: int = 0  # consecutive checks with a publisher listed but not matched
+    shared: bool = False  # a sole topic once seen with more than one publisher
 
 
 class RecorderNode(Node):
@@ -381,7 +382,7 @@ class RecorderNode(Node):
 
     def _on_message(self, entry: _Topic, raw: bytes) -> None:
         try:
-            if entry.sole and not sole_publisher(entry.subscription):
+            if entry.sole and not self._sole_source(entry):
                 others = ", ".join(
                     f"{e.node_namespace.rstrip('/')}/{e.node_name}"
                     for e in self.get_publishers_info_by_topic(entry.name)
@@ -407,6 +408,17 @@ class RecorderNode(Node):
                     self._write(self.frame_entries[topic], stamp, frame_raw)
         except Exception as exc:  # nothing a publisher sends may stop the recorder
             self._reject(entry, "error", f"not written: {type(exc).__name__}: {exc}")
+
+    def _sole_source(self, entry: _Topic) -> bool:
+        """Whether a message of a plant-only topic came from its one publisher: one is matched now,
+        or none is left (the plant exited; what the reader still holds is taken after it, at the
+        drain) and more than one was never seen on the topic."""
+        if sole_publisher(entry.subscription):
+            return True
+        if entry.subscription.get_publisher_count() > 1:
+            entry.shared = True
+            return False
+        return not entry.shared
 
     def _write(self, entry: _Topic, stamp: int, raw: bytes) -> bool:
         if self.exit_code:

@@ -370,18 +370,10 @@ class ControllerNode(Node):
         if self._next_diagnostics_ns is None or t_ns >= self._next_diagnostics_ns:
             self._publish_diagnostics(t_ns)
             self._next_diagnostics_ns = t_ns + self.diagnostics_period_ns
-        self.analysis.data = [
-            t,
-            *out.constraint_force.tolist(),
-            *out.uncertainty_force.tolist(),
-            *np.column_stack([out.constraints.value, out.constraints.rate]).ravel().tolist(),
-            out.conditioning,
-            out.residual,
-        ]
-        self.analysis_pub.publish(self.analysis)
         if self.actuation is None:
-            # last: the plant steps on as soon as this arrives
+            # first: the plant steps on as soon as this arrives; the analysis while it integrates
             self.wrench_pub.publish(make_wrench(out.total, stamp, self.body_frame_id))
+            self._publish_analysis(t, out)
             return
         self.wrench_pub.publish(make_wrench(out.total, stamp, self.body_frame_id))  # the demand
         step = self.actuation.step(out.total, x[7:], out.constraints.A)
@@ -399,6 +391,19 @@ class ControllerNode(Node):
         self.actuation_pub.publish(self.actuation_msg)
         for pub, command in zip(self.command_pubs, step.commands, strict=True):  # the plant steps on the last
             pub.publish(Float64(data=float(command)))
+        self._publish_analysis(t, out)
+
+    def _publish_analysis(self, t: float, out) -> None:
+        """control/analysis: after what the plant waits for, so that it is off the lockstep's path."""
+        self.analysis.data = [
+            t,
+            *out.constraint_force.tolist(),
+            *out.uncertainty_force.tolist(),
+            *np.column_stack([out.constraints.value, out.constraints.rate]).ravel().tolist(),
+            out.conditioning,
+            out.residual,
+        ]
+        self.analysis_pub.publish(self.analysis)
 
 
 def main() -> None:

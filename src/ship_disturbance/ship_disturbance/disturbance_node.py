@@ -109,9 +109,10 @@ class DisturbanceNode(Node):
         x = state_from_odometry(msg)
         wind, wave = self.loads.wrench(x, stamp_to_ns(msg.header.stamp) / NS_PER_S)
         stamp = msg.header.stamp
+        self.pub.publish(make_wrench(wind + wave, stamp, self.body_frame_id))  # first: the plant waits on it
+        # the parts while the plant integrates (off the lockstep's path)
         self.analysis.data = [stamp_to_ns(stamp) / NS_PER_S, *wind.tolist(), *wave.tolist()]
         self.analysis_pub.publish(self.analysis)
-        self.pub.publish(make_wrench(wind + wave, stamp, self.body_frame_id))  # last: the plant waits on it
 
 
 def main() -> None:
