@@ -7,10 +7,12 @@ All measured in this one run, on this machine (which others may share: compare t
   the bag included), GRAPH_S simulated seconds;
 - the single in-process loop (sweep_engine.simulate: the nodes' objects, the plant's lockstep)
   of one ship, building the nodes excluded and included;
-- the batch (sweep_engine.simulate_batch) at N = 1, 10, 100 ships per step;
+- the batch (sweep_engine.simulate_batch) at N = 1, 10, 100, 1,000 ships per step;
 - the sweep end to end: run_sweep on an embedded LocalCluster of 2 processes (Dask's start,
   the per-sample node builds, Parquet, summary and figures included), one sample per task,
-  and with --chunk 10 --batch.
+  and with --chunk 10 --batch; and a study-sized one, 200 samples of 60 s (the shipped
+  study's duration) with --chunk 25 --batch, where Dask's start and the figures (about
+  10 s together here, whatever the sweep's size) weigh less.
 Each for the nominal scenario (paper_nominal) and the compensated one (paper_uncertain_compensated).
 """
 
@@ -113,7 +115,8 @@ def main() -> None:
     args = parser.parse_args()
     q = args.quick
     graph_s, single_s, sweep_n, sweep_s = (5.0, 5.0, 8, 5.0) if q else (20.0, 20.0, 40, 20.0)
-    sizes = (1, 10) if q else (1, 10, 100)
+    study_n, study_s = (20, 5.0) if q else (200, 60.0)
+    sizes = (1, 10) if q else (1, 10, 100, 1000)
     results: dict = {}
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as scratch:
         folder = Path(scratch)
@@ -127,14 +130,16 @@ def main() -> None:
                 )
             r["sweep"] = sweep(base, sweep_n, sweep_s, folder)
             r["sweep_batch10"] = sweep(base, sweep_n, sweep_s, folder, chunk=10, as_batch=True)
+            r["study_batch25"] = sweep(base, study_n, study_s, folder, chunk=25, as_batch=True)
     print("| ship-seconds per wall second | " + " | ".join(SCENARIOS) + " |")
     print("| --- | " + " | ".join("---" for _ in SCENARIOS) + " |")
-    rows = ["graph", "single"] + [f"batch_{n}" for n in sizes] + ["sweep", "sweep_batch10"]
+    rows = ["graph", "single"] + [f"batch_{n}" for n in sizes] + ["sweep", "sweep_batch10", "study_batch25"]
     labels = {
         "graph": f"DDS graph (runner.run, {graph_s:g} s, start-up and shut-down included)",
         "single": "in-process loop, one ship (build excluded)",
         "sweep": f"sweep end to end, LocalCluster 2 workers, {sweep_n} x {sweep_s:g} s, 1 sample/task",
         "sweep_batch10": f"the same, --chunk 10 --batch, {sweep_n} x {sweep_s:g} s",
+        "study_batch25": f"the same, --chunk 25 --batch, {study_n} x {study_s:g} s",
     } | {f"batch_{n}": f"batch, N = {n} (one process)" for n in sizes}
     for row in rows:
         cells = []

@@ -20,12 +20,15 @@ an exception in a sample is caught and reported in its row.  Neither touches oth
 
 from __future__ import annotations
 
+import copy
 import importlib
 import math
 import os
 import tempfile
+import threading
 import time
 import traceback
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -74,8 +77,67 @@ class SampleObjects:
     controller_settings: tuple = ()  # (singular_pitch_margin, conflict_tolerance) of the controller node
 
 
+_VESSELS: dict[tuple[str, bytes], object] = {}  # (file, its bytes) -> VesselParameters
+
+
+def _load_vessel_once(path=None):
+    """ship_plant.vessel.load_vessel, each vessel file parsed once per process: a copy of the first
+    result for the same file and contents (a file that cannot be read: load_vessel's own error)."""
+    from ship_plant.vessel import default_vessel_file, load_vessel
+
+    file = Path(path) if path else default_vessel_file()
+    try:
+        key = (str(file), file.read_bytes())
+    except OSError:
+        return load_vessel(path)
+    if key not in _VESSELS:
+        _VESSELS[key] = load_vessel(path)
+    return copy.deepcopy(_VESSELS[key])
+
+
+_PATCH_LOCK = threading.Lock()
+_patch_depth = 0
+_originals: list[tuple[object, object]] = []
+
+
+@contextmanager
+def _vessels_parsed_once(modules: list[str]):
+    """While building a sample's nodes, their load_vessel is _load_vessel_once.
+
+    Each of the three nodes reads the vessel file, and parsing its YAML was 60 % of building a
+    sample (about 30 of 50 ms); the nodes get the same values, each its own copy.  Builds in
+    several threads at once share one patch (the last one out restores the originals).
+    """
+    global _patch_depth
+    with _PATCH_LOCK:
+        if _patch_depth == 0:
+            for name in modules:
+                module = importlib.import_module(name)
+                if hasattr(module, "load_vessel"):
+                    _originals.append((module, module.load_vessel))
+                    module.load_vessel = _load_vessel_once
+        _patch_depth += 1
+    try:
+        yield
+    finally:
+        with _PATCH_LOCK:
+            _patch_depth -= 1
+            if _patch_depth == 0:
+                for module, original in _originals:
+                    module.load_vessel = original
+                _originals.clear()
+
+
 def build(scenario_path: Path, overrides: dict[str, dict[str, object]]) -> SampleObjects:
     """The node classes built in-process with the scenario file and the overrides (ValueError naming why)."""
+    from .processes import NODE_MODULES
+
+    names = [NODE_MODULES[n] for n in ("plant", "controller", "disturbance") if n in overrides]
+    with _vessels_parsed_once(names):
+        return _build(scenario_path, overrides)
+
+
+def _build(scenario_path: Path, overrides: dict[str, dict[str, object]]) -> SampleObjects:
     import rclpy
 
     from .processes import NODE_MODULES, ros_arg
@@ -307,17 +369,22 @@ def simulate_batch(objects: list[SampleObjects]) -> list[SampleRun]:
     here runs the same per-ship code for each row as its one-ship wrapper does for one ship.
     - the controller: one step_batch of the compiled controller for the N ships when their
       controllers differ only in numbers (batch_controller), else each ship's own step;
-    - the wind: batch_wind_load (ships with the same windage), each ship's gust process and
-      mean speed as EnvironmentLoads.wind has them; the waves: batch_morison_load per group
-      of ships with the same hull strips and number of sea components (no padding);
+    - the wind: batch_gust_step advances every ship's gust process (its own stream of
+      normals, drawn GUST_BLOCK at a time), batch_wind_load the ships with the same windage,
+      at each ship's mean speed + gust as EnvironmentLoads.wind has them; the waves:
+      batch_morison_load per group of ships with the same hull strips and number of sea
+      components (no padding);
     - the plant: batch_rk4_step with each ship's model row (dM, dQ, current).
-    Everything the single run records is written into (steps + 1, N, ...) arrays.  A ship
+    Everything the single run records is written into (steps + 1, N, ...) arrays.  While every
+    ship is live a step is a few kernel calls on whole arrays, no loop over the ships.  A ship
     that diverges is frozen at that step and leaves the wind, waves and plant; its row of a
-    shared controller is still computed on its last state, and ignored.
+    shared controller is still computed on its last state, and ignored.  At the end each
+    ship's EnvironmentLoads holds its gust speed, last time and unused normals, as after its
+    single run.
     """
     from ship_disturbance.morison import batch_morison_load
     from ship_disturbance.waves import SEA_COLUMNS
-    from ship_disturbance.wind import batch_wind_load
+    from ship_disturbance.wind import GUST_BLOCK, batch_gust_step, batch_wind_load
     from ship_plant.dynamics import STATE_SIZE
     from ship_plant.integration import batch_rk4_step
     from ship_plant.kinematics import quaternion_to_euler
@@ -336,12 +403,14 @@ def simulate_batch(objects: list[SampleObjects]) -> list[SampleRun]:
     params = np.ascontiguousarray(np.vstack([o.model.params for o in objects]))
     X = np.ascontiguousarray(np.array([o.x0 for o in objects], dtype=float).reshape(n, STATE_SIZE))
     active = np.ones(n, dtype=bool)
+    n_active = n
+    everyone = np.arange(n)
     length = np.full(n, steps + 1)  # steps recorded per ship
     ends: list[tuple[float | None, str]] = [(None, "")] * n
-    loaded = [i for i, o in enumerate(objects) if o.loads is not None]
+    loaded = np.array([o.loads is not None for o in objects])
     waves: dict[tuple, list[int]] = {}
     winds: dict[bytes, list[int]] = {}
-    for i in loaded:
+    for i in np.nonzero(loaded)[0].tolist():
         loads = objects[i].loads
         if loads.waves.amplitude.size:
             strips = loads.strips
@@ -360,6 +429,28 @@ def simulate_batch(objects: list[SampleObjects]) -> list[SampleRun]:
         )
         for key, members in waves.items()
     }
+    wave_groups = [
+        (np.array(members), seas[key], objects[members[0]].loads.strips) for key, members in waves.items()
+    ]
+    wind_groups = [
+        (np.array(members), objects[members[0]].loads.windage.packed) for members in winds.values()
+    ]
+    windy = np.zeros(n, dtype=bool)
+    for members, _ in wind_groups:
+        windy[members] = True
+    # each ship's EnvironmentLoads.wind state as arrays: gust process, mean speed, last time (NaN: none)
+    gusts = [o.loads.gusts if o.loads is not None else None for o in objects]
+    gust_speed = np.array([g.speed if g is not None else 0.0 for g in gusts], dtype=float)
+    gust_sigma = np.array([g.sigma if g is not None else 0.0 for g in gusts], dtype=float)
+    gust_time = np.array([g.correlation_time if g is not None else 1.0 for g in gusts], dtype=float)
+    mean_speed = np.array([o.loads.conditions.wind_speed if o.loads is not None else 0.0 for o in objects])
+    last_t = np.array(
+        [o.loads._last_t if o.loads is not None and o.loads._last_t is not None else np.nan for o in objects],
+        dtype=float,
+    )
+    normals = np.zeros((n, GUST_BLOCK))
+    cursor = np.full(n, GUST_BLOCK, dtype=np.int64)  # nothing drawn yet
+    drawn = np.zeros(n, dtype=bool)
     directions = np.array(
         [o.loads.conditions.wind_direction if o.loads is not None else 0.0 for o in objects]
     )
@@ -383,9 +474,10 @@ def simulate_batch(objects: list[SampleObjects]) -> list[SampleRun]:
     wave = np.zeros((n, 6))
     for k in range(steps + 1):
         t = float(T[k])
-        live = np.nonzero(active)[0]
-        if len(live) == 0:
+        if n_active == 0:
             break
+        everyone_live = n_active == n
+        live = everyone if everyone_live else np.nonzero(active)[0]
         states[k] = X
         if shared is not None:
             out = shared.step_batch(X, t)
@@ -398,7 +490,7 @@ def simulate_batch(objects: list[SampleObjects]) -> list[SampleRun]:
             errors[k, :, 2 * m] = out.conditioning
             errors[k, :, 2 * m + 1] = out.residual
         else:
-            for i in live:
+            for i in live.tolist():
                 if objects[i].controller is not None:
                     o = objects[i].controller.step(X[i].copy(), t)
                     control[i] = o.total
@@ -414,33 +506,38 @@ def simulate_batch(objects: list[SampleObjects]) -> list[SampleRun]:
         # EnvironmentLoads.wrench of each ship: the wind (its gusts advance by t - last t), then the waves
         wind[:] = 0.0
         wave[:] = 0.0
-        for members in winds.values():
-            ships = [i for i in members if active[i]]
-            if not ships:
-                continue
-            speed = np.empty(len(ships))
-            for j, i in enumerate(ships):
-                loads = objects[i].loads
-                step_dt = 0.0 if loads._last_t is None else max(0.0, t - loads._last_t)
-                speed[j] = loads.conditions.wind_speed + loads.gusts.step(step_dt)
-            x = X[ships]
-            psi = np.ascontiguousarray(quaternion_to_euler(x[:, 3:7])[:, 2])
-            windage = objects[ships[0]].loads.windage.packed
-            wind[ships] = batch_wind_load(
-                windage, np.ascontiguousarray(x[:, 7:]), psi, speed, directions[ships]
-            )
-        for i in loaded:
-            if active[i]:
-                objects[i].loads._last_t = t
-        for key, members in waves.items():
-            rows = [j for j, i in enumerate(members) if active[i]]
-            if rows:
-                ships = [members[j] for j in rows]
-                sea = seas[key] if len(rows) == len(members) else np.ascontiguousarray(seas[key][rows])
-                strips = objects[ships[0]].loads.strips
-                wave[ships] = batch_morison_load(
-                    strips.packed, strips.runs, strips.coefficients, sea, np.ascontiguousarray(X[ships]), t
+        if wind_groups:
+            stepping = windy & active & ~np.isnan(last_t)
+            gust_dt = np.where(stepping, np.maximum(0.0, t - np.where(stepping, last_t, t)), 0.0)
+            refill = (cursor >= GUST_BLOCK) & (gust_sigma > 0) & (gust_dt > 0)
+            for i in np.nonzero(refill)[0].tolist():
+                normals[i] = gusts[i].normals(GUST_BLOCK)
+                cursor[i], drawn[i] = 0, True
+            batch_gust_step(gust_speed, gust_sigma, gust_time, gust_dt, normals, cursor)
+            for members, windage in wind_groups:
+                ships = members if everyone_live else members[active[members]]
+                if not ships.size:
+                    continue
+                x = X[ships]
+                psi = np.ascontiguousarray(quaternion_to_euler(x[:, 3:7])[:, 2])
+                wind[ships] = batch_wind_load(
+                    windage,
+                    np.ascontiguousarray(x[:, 7:]),
+                    psi,
+                    mean_speed[ships] + gust_speed[ships],
+                    directions[ships],
                 )
+        last_t[loaded & active] = t
+        for members, sea, strips in wave_groups:
+            if not everyone_live:
+                rows = active[members]
+                if not rows.any():
+                    continue
+                if not rows.all():
+                    members, sea = members[rows], np.ascontiguousarray(sea[rows])
+            wave[members] = batch_morison_load(
+                strips.packed, strips.runs, strips.coefficients, sea, np.ascontiguousarray(X[members]), t
+            )
         disturbance = wind + wave
         record["disturbance/wind_wrench"][k] = wind
         record["disturbance/wave_wrench"][k] = wave
@@ -452,20 +549,30 @@ def simulate_batch(objects: list[SampleObjects]) -> list[SampleRun]:
             fine = (np.abs(control[live]).max(axis=1) <= max_abs[live]) & (
                 np.abs(disturbance[live]).max(axis=1) <= max_abs[live]
             )
-        go = []
-        for i, ok in zip(live.tolist(), fine.tolist(), strict=True):
-            fault = None
-            if not ok:
+        go = live
+        if not fine.all():
+            keep = fine.copy()
+            for j in np.nonzero(~fine)[0].tolist():
+                i = int(live[j])
                 fault = wrench_fault("control/wrench", control[i], objects[i].max_abs_wrench) or wrench_fault(
                     "disturbance/wrench", disturbance[i], objects[i].max_abs_wrench
                 )
-            if fault is None:
-                go.append(i)
-            else:
-                ends[i], active[i], length[i] = (t, fault), False, k + 1
-        if go:
-            tau = np.ascontiguousarray(control[go] + disturbance[go])
-            stepped = batch_rk4_step(params[go], np.ascontiguousarray(X[go]), tau, dt, first.substeps)
+                if fault is None:
+                    keep[j] = True
+                else:
+                    ends[i], active[i], length[i] = (t, fault), False, k + 1
+                    n_active -= 1
+            go = live[keep]
+        if go.size:
+            whole = go.size == n
+            tau = control + disturbance if whole else np.ascontiguousarray(control[go] + disturbance[go])
+            stepped = batch_rk4_step(
+                params if whole else params[go],
+                X if whole else np.ascontiguousarray(X[go]),
+                tau,
+                dt,
+                first.substeps,
+            )
             with np.errstate(invalid="ignore", over="ignore"):
                 within = (
                     np.all(np.isfinite(stepped), axis=1)
@@ -474,13 +581,26 @@ def simulate_batch(objects: list[SampleObjects]) -> list[SampleRun]:
                     & (np.abs(stepped[:, 2]) < 0.999 * limits[go, 2])
                     & (np.hypot(stepped[:, 0], stepped[:, 1]) < 0.999 * limits[go, 3])
                 )
-            X[go] = stepped
-            for j in np.nonzero(~within)[0].tolist():
-                i = go[j]
-                fault = state_fault(stepped[j], objects[i].limits)
-                if fault is not None:
-                    ends[i], active[i], length[i] = (t, f"after step {k + 1}: {fault}"), False, k + 1
-                    X[i] = states[k, i]  # frozen at its last state
+            if whole:
+                X = stepped
+            else:
+                X[go] = stepped
+            if not within.all():
+                for j in np.nonzero(~within)[0].tolist():
+                    i = int(go[j])
+                    fault = state_fault(stepped[j], objects[i].limits)
+                    if fault is not None:
+                        ends[i], active[i], length[i] = (t, f"after step {k + 1}: {fault}"), False, k + 1
+                        n_active -= 1
+                        X[i] = states[k, i]  # frozen at its last state
+    # each ship's loads as its single run leaves them
+    for i, g in enumerate(gusts):
+        if g is None:
+            continue
+        g.speed = float(gust_speed[i]) if g.sigma > 0 else g.speed
+        if drawn[i]:
+            g.unread(normals[i, cursor[i] :])
+        objects[i].loads._last_t = None if np.isnan(last_t[i]) else float(last_t[i])
     runs = []
     for i, o in enumerate(objects):
         r = slice(0, int(length[i]))

@@ -51,7 +51,7 @@ def equally_spaced_runs(positions: Array, rtol: float = 1e-9) -> Array:
 
 @kernel
 def _morison(strips, runs, coefficients, sea, x, t, out, work):
-    """out (2, 6) = (inertia, drag) body wrenches of one ship in 13-state x; work (3 n + 2 + 2 H, 3)."""
+    """out (2, 6) = (inertia, drag) body wrenches of one ship in 13-state x; work (2 n + 2 + 2 H, 3)."""
     n = strips.shape[0]
     R = np.empty((3, 3))
     _rotation(x[3:7], R)
@@ -59,10 +59,10 @@ def _morison(strips, runs, coefficients, sea, x, t, out, work):
     water_v_ned, water_a_ned = work[:n], work[n : 2 * n]
     water_v_ned[:] = 0.0
     water_a_ned[:] = 0.0
-    elevation = work[2 * n : 3 * n, 0]
-    f = work[3 * n : 3 * n + 2]  # the strip's inertia and drag forces
+    no_elevation = work[:0, 0]  # the loads need no elevation (length 0: not computed)
+    f = work[2 * n : 2 * n + 2]  # the strip's inertia and drag forces
     n_runs = runs.shape[0]
-    p0, dp = work[3 * n + 2 : 3 * n + 2 + n_runs], work[3 * n + 2 + n_runs : 3 * n + 2 + 2 * n_runs]
+    p0, dp = work[2 * n + 2 : 2 * n + 2 + n_runs], work[2 * n + 2 + n_runs : 2 * n + 2 + 2 * n_runs]
     for h in range(n_runs):
         start, count = runs[h, 0], runs[h, 1]
         last = start + count - 1
@@ -75,7 +75,7 @@ def _morison(strips, runs, coefficients, sea, x, t, out, work):
                 for c in range(3):
                     dp[h, r] += R[r, c] * (strips[last, c] - strips[start, c])
                 dp[h, r] /= count - 1
-    _runs_kinematics(sea, p0, dp, runs[:, 0], runs[:, 1], t, water_v_ned, water_a_ned, elevation)
+    _runs_kinematics(sea, p0, dp, runs[:, 0], runs[:, 1], t, water_v_ned, water_a_ned, no_elevation)
     rho = coefficients[COEFFICIENT_RHO]
     out[:] = 0.0
     for j in range(n):
@@ -111,7 +111,7 @@ def batch_morison_components(strips, runs, coefficients, sea, x, t):
     """
     n_ships = x.shape[0]
     out = np.empty((n_ships, 2, 6))
-    work = np.empty((3 * strips.shape[0] + 2 + 2 * runs.shape[0], 3))
+    work = np.empty((2 * strips.shape[0] + 2 + 2 * runs.shape[0], 3))
     for i in range(n_ships):
         _morison(strips, runs, coefficients, sea[i if sea.shape[0] > 1 else 0], x[i], t, out[i], work)
     return out

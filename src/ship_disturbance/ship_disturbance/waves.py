@@ -47,58 +47,106 @@ def _decays(k, zeta, e2):
     return decay_a, (e2 / decay_a if decay_a > 1e-300 else 0.0)
 
 
+TERMS = 7  # per point and component: velocity x y z, acceleration x y z, elevation
+
+
 @kernel
 def _runs_kinematics(sea, p0, dp, starts, counts, t, velocity, acceleration, elevation):
     """Add the waves' velocity, acceleration (NED) and elevation at the points of H runs.
 
     Run h holds the points p0[h] + j dp[h], j < counts[h], whose results go to rows
     starts[h] + j of velocity, acceleration (n, 3) and elevation (n,), which are added to
-    (start them at zero).  sea: (C, SEA_COLUMNS) components.
+    (start them at zero; an elevation of length 0 is not computed).  sea: (C, SEA_COLUMNS)
+    components.  Each point's TERMS terms are computed for every component (terms[:, j]),
+    then summed into the point's rows in the order of the components.  Every array here is
+    its own allocation (views into one shared array measured slower: they may alias).
     """
-    for i in range(sea.shape[0]):
-        a, omega, k = sea[i, SEA_AMPLITUDE], sea[i, SEA_OMEGA], sea[i, SEA_K]
-        cos_chi, sin_chi = sea[i, SEA_COS_CHI], sea[i, SEA_SIN_CHI]
-        norm, e2, d = sea[i, SEA_NORM], sea[i, SEA_E2], sea[i, SEA_DEPTH]
-        wa = omega * a
-        w2a = omega * wa
-        c_step, s_step, a_step, b_step = 1.0, 0.0, 1.0, 1.0
-        for h in range(p0.shape[0]):
-            count = counts[h]
-            if count > 1 and (
-                h == 0 or dp[h, 0] != dp[h - 1, 0] or dp[h, 1] != dp[h - 1, 1] or dp[h, 2] != dp[h - 1, 2]
-            ):
-                step = -k * (dp[h, 0] * cos_chi + dp[h, 1] * sin_chi)  # the runs of a ship share it
-                c_step, s_step = math.cos(step), math.sin(step)
-                a_step = math.exp(-k * dp[h, 2])
-                b_step = 1.0 / a_step
-            theta = omega * t - k * (p0[h, 0] * cos_chi + p0[h, 1] * sin_chi) + sea[i, SEA_PHASE]
-            c, s = math.cos(theta), math.sin(theta)
-            inside = False  # whether decay_a, decay_b hold the previous point's, inside [0, d]
-            for j in range(count):
-                if j > 0:
-                    c, s = c * c_step - s * s_step, s * c_step + c * s_step
-                zeta = p0[h, 2] + j * dp[h, 2]
-                if zeta < 0.0:  # above the still water level: evaluated at it
-                    decay_a, decay_b, inside = 1.0, e2, False
-                elif zeta > d:  # below the sea bed: at it
-                    decay_a, decay_b = _decays(k, d, e2)
-                    inside = False
-                elif inside:
-                    decay_a, decay_b = decay_a * a_step, decay_b * b_step
-                else:
-                    decay_a, decay_b = _decays(k, zeta, e2)
-                    inside = True
-                ch, sh = (decay_a + decay_b) / norm, (decay_a - decay_b) / norm
-                horizontal_v = wa * ch * c
-                horizontal_a = -w2a * ch * s
-                row = starts[h] + j
-                velocity[row, 0] += horizontal_v * cos_chi
-                velocity[row, 1] += horizontal_v * sin_chi
-                velocity[row, 2] -= wa * sh * s  # NED z is down
-                acceleration[row, 0] += horizontal_a * cos_chi
-                acceleration[row, 1] += horizontal_a * sin_chi
-                acceleration[row, 2] -= w2a * sh * c
-                elevation[row] += a * c
+    n_c = sea.shape[0]
+    with_elevation = elevation.shape[0] > 0
+    longest = 0
+    for h in range(p0.shape[0]):
+        longest = max(longest, counts[h])
+    amplitude, omega, k = np.empty(n_c), np.empty(n_c), np.empty(n_c)
+    cos_chi, sin_chi, phase = np.empty(n_c), np.empty(n_c), np.empty(n_c)
+    norm, e2, d = np.empty(n_c), np.empty(n_c), np.empty(n_c)
+    wa, w2a = np.empty(n_c), np.empty(n_c)
+    c, s, decay_a, decay_b = np.empty(n_c), np.empty(n_c), np.empty(n_c), np.empty(n_c)
+    inside = np.zeros(n_c, dtype=np.bool_)  # decay_a, decay_b hold the previous point's, inside [0, d]
+    c_step, s_step, a_step, b_step = np.ones(n_c), np.zeros(n_c), np.ones(n_c), np.ones(n_c)
+    terms = np.empty((TERMS, longest, n_c))
+    d_min = np.inf
+    for i in range(n_c):
+        amplitude[i], omega[i], k[i] = sea[i, SEA_AMPLITUDE], sea[i, SEA_OMEGA], sea[i, SEA_K]
+        cos_chi[i], sin_chi[i], phase[i] = sea[i, SEA_COS_CHI], sea[i, SEA_SIN_CHI], sea[i, SEA_PHASE]
+        norm[i], e2[i], d[i] = sea[i, SEA_NORM], sea[i, SEA_E2], sea[i, SEA_DEPTH]
+        wa[i] = omega[i] * amplitude[i]
+        w2a[i] = omega[i] * wa[i]
+        d_min = min(d_min, d[i])
+    for h in range(p0.shape[0]):
+        count = counts[h]
+        if count > 1 and (
+            h == 0 or dp[h, 0] != dp[h - 1, 0] or dp[h, 1] != dp[h - 1, 1] or dp[h, 2] != dp[h - 1, 2]
+        ):
+            for i in range(n_c):  # the runs of a ship share the step
+                step = -k[i] * (dp[h, 0] * cos_chi[i] + dp[h, 1] * sin_chi[i])
+                c_step[i], s_step[i] = math.cos(step), math.sin(step)
+                a_step[i] = math.exp(-k[i] * dp[h, 2])
+                b_step[i] = 1.0 / a_step[i]
+        for i in range(n_c):
+            theta = omega[i] * t - k[i] * (p0[h, 0] * cos_chi[i] + p0[h, 1] * sin_chi[i]) + phase[i]
+            c[i], s[i] = math.cos(theta), math.sin(theta)
+            inside[i] = False
+        all_inside = False  # the previous point was inside [0, d] for every component
+        for j in range(count):
+            if j > 0:
+                for i in range(n_c):
+                    c[i], s[i] = c[i] * c_step[i] - s[i] * s_step[i], s[i] * c_step[i] + c[i] * s_step[i]
+            zeta = p0[h, 2] + j * dp[h, 2]
+            if all_inside and 0.0 <= zeta <= d_min:  # and this one too: the recurrence, no branch
+                for i in range(n_c):
+                    decay_a[i], decay_b[i] = decay_a[i] * a_step[i], decay_b[i] * b_step[i]
+            else:
+                for i in range(n_c):
+                    if zeta < 0.0:  # above the still water level: evaluated at it
+                        decay_a[i], decay_b[i], inside[i] = True, e2[i], 0.0
+                    elif zeta > d[i]:  # below the sea bed: at it
+                        decay_a[i], decay_b[i] = _decays(k[i], d[i], e2[i])
+                        inside[i] = False
+                    elif inside[i]:
+                        decay_a[i], decay_b[i] = decay_a[i] * a_step[i], decay_b[i] * b_step[i]
+                    else:
+                        decay_a[i], decay_b[i] = _decays(k[i], zeta, e2[i])
+                        inside[i] = True
+            all_inside = 0.0 <= zeta <= d_min
+            for i in range(n_c):
+                ch, sh = (decay_a[i] + decay_b[i]) / norm[i], (decay_a[i] - decay_b[i]) / norm[i]
+                horizontal_v = wa[i] * ch * c[i]
+                horizontal_a = -w2a[i] * ch * s[i]
+                terms[0, j, i] = horizontal_v * cos_chi[i]
+                terms[1, j, i] = horizontal_v * sin_chi[i]
+                terms[2, j, i] = wa[i] * sh * s[i]  # NED z is down: subtracted
+                terms[3, j, i] = horizontal_a * cos_chi[i]
+                terms[4, j, i] = horizontal_a * sin_chi[i]
+                terms[5, j, i] = w2a[i] * sh * c[i]  # subtracted
+                terms[6, j, i] = amplitude[i] * c[i]
+        for j in range(count):
+            row = starts[h] + j
+            v0, v1, v2 = velocity[row, 0], velocity[row, 1], velocity[row, 2]
+            a0, a1, a2 = acceleration[row, 0], acceleration[row, 1], acceleration[row, 2]
+            for i in range(n_c):
+                v0 += terms[0, j, i]
+                v1 += terms[1, j, i]
+                v2 -= terms[2, j, i]
+                a0 += terms[3, j, i]
+                a1 += terms[4, j, i]
+                a2 -= terms[5, j, i]
+            velocity[row, 0], velocity[row, 1], velocity[row, 2] = v0, v1, v2
+            acceleration[row, 0], acceleration[row, 1], acceleration[row, 2] = a0, a1, a2
+            if with_elevation:
+                e = elevation[row]
+                for i in range(n_c):
+                    e += terms[6, j, i]
+                elevation[row] = e
 
 
 @kernel

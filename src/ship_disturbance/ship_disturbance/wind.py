@@ -11,7 +11,9 @@ meteorological: 0 from north, 90 from east):
 The formulas are compiled (_relative_wind, _blendermann, _wind_load); batch_wind_load
 takes N ships, wind_load, relative_wind and blendermann_coefficients are one-ship wrappers.
 The windage is packed for the kernels in Windage.packed (columns WINDAGE_*).  The gusts
-(GustProcess) stay Python: they draw from numpy's generator, one number a step.
+(GustProcess) step by the compiled _gust_step (batch_gust_step for N ships at once); each
+process draws its normals from its own numpy generator, GUST_BLOCK at a time (numpy gives
+the same numbers drawn in a block as one by one).
 """
 
 from __future__ import annotations
@@ -163,24 +165,72 @@ def wind_load(nu: Array, psi: float, speed: float, direction_from_deg: float, w:
     return out
 
 
+GUST_BLOCK = 256  # normals a GustProcess draws from its generator at a time
+
+
+@kernel
+def _gust_step(speed, sigma, correlation_time, dt, z):
+    """The gust speed after dt: exp(-dt/T) speed + sigma sqrt(1 - exp(-2 dt/T)) z.
+
+    Unchanged (and z unused) if sigma or dt is 0.
+    """
+    if sigma > 0 and dt > 0:
+        decay = math.exp(-dt / correlation_time)
+        return decay * speed + sigma * math.sqrt(1 - decay * decay) * z
+    return speed
+
+
+@kernel
+def batch_gust_step(speed, sigma, correlation_time, dt, normals, cursor):
+    """N gust processes advanced in place: speed, sigma, correlation_time, dt (N,).
+
+    Ship i that steps (sigma, dt > 0) uses normals[i, cursor[i]] and advances cursor[i];
+    the caller refills a row (GustProcess.normals) before its cursor passes the end.
+    """
+    for i in range(speed.shape[0]):
+        if sigma[i] > 0 and dt[i] > 0:
+            speed[i] = _gust_step(speed[i], sigma[i], correlation_time[i], dt[i], normals[i, cursor[i]])
+            cursor[i] += 1
+    return speed
+
+
 class GustProcess:
     """Gust speed as a first-order Gauss-Markov process, sampled exactly on each step.
 
     U_g(t + dt) = exp(-dt/T) U_g(t) + sigma sqrt(1 - exp(-2 dt/T)) N(0, 1): stationary,
     standard deviation sigma (m/s), correlation time T (s).  Seeded: the same seed and the
-    same steps give the same gusts.
+    same steps give the same gusts.  One normal per step with sigma, dt > 0, in the order of
+    the generator's stream (normals: the next ones, for batch_gust_step; unread: back).
     """
 
     def __init__(self, sigma: float, correlation_time: float, seed: int) -> None:
         self.sigma, self.correlation_time = sigma, correlation_time
         self.rng = np.random.default_rng(seed)
         self.speed = sigma * self.rng.standard_normal() if sigma > 0 else 0.0
+        self._drawn = np.empty(0)  # drawn from rng, not used yet: _drawn[_next:]
+        self._next = 0
+
+    def normals(self, count: int) -> Array:
+        """The stream's next `count` standard normals (used: a step will not draw them again)."""
+        left = self._drawn[self._next :]
+        if left.size < count:
+            more = max(GUST_BLOCK, count - left.size)
+            left = np.concatenate([left, self.rng.standard_normal(more)])
+            self._drawn, self._next = left, 0
+        self._next += count
+        return left[:count]
+
+    def unread(self, values: Array) -> None:
+        """Put normals taken by normals() but not used back at the head of the stream."""
+        if len(values):
+            self._drawn = np.concatenate([np.asarray(values, dtype=float), self._drawn[self._next :]])
+            self._next = 0
 
     def step(self, dt: float) -> float:
         """Advance by dt >= 0 and return the gust speed."""
         if self.sigma > 0 and dt > 0:
-            decay = math.exp(-dt / self.correlation_time)
-            self.speed = (
-                decay * self.speed + self.sigma * math.sqrt(1 - decay * decay) * self.rng.standard_normal()
+            z = float(self.normals(1)[0])
+            self.speed = _gust_step(
+                float(self.speed), float(self.sigma), float(self.correlation_time), float(dt), z
             )
         return self.speed

@@ -5,6 +5,7 @@ written by bench/make_reference_numbers.py before the kernels replaced it).
 """
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -120,3 +121,64 @@ def test_environment_loads_call_the_kernels():
     wind, wave = loads.wrench(x, 0.0)
     np.testing.assert_array_equal(wave, morison_load(loads.strips, loads.waves, x, 0.0))
     assert np.abs(wind).max() > 0 and np.abs(wave).max() > 0
+
+
+def point_by_point(sea, p0, dp, starts, counts, t, n):
+    """The wave kinematics as the kernel computed them before its loops ran over the components
+    innermost: component by component, point by point, in plain Python."""
+    velocity, acceleration, elevation = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n)
+    for a, omega, k, cos_chi, sin_chi, phase, norm, e2, d in sea.tolist():
+        wa = omega * a
+        w2a = omega * wa
+        c_step, s_step, a_step, b_step = 1.0, 0.0, 1.0, 1.0
+        for h in range(len(p0)):
+            if counts[h] > 1 and (h == 0 or any(dp[h] != dp[h - 1])):
+                step = -k * (dp[h, 0] * cos_chi + dp[h, 1] * sin_chi)
+                c_step, s_step = math.cos(step), math.sin(step)
+                a_step = math.exp(-k * dp[h, 2])
+                b_step = 1.0 / a_step
+            theta = omega * t - k * (p0[h, 0] * cos_chi + p0[h, 1] * sin_chi) + phase
+            c, s = math.cos(theta), math.sin(theta)
+            inside = False
+            for j in range(counts[h]):
+                if j > 0:
+                    c, s = c * c_step - s * s_step, s * c_step + c * s_step
+                zeta = p0[h, 2] + j * dp[h, 2]
+                if zeta < 0.0:
+                    decay_a, decay_b, inside = 1.0, e2, False
+                elif zeta > d or not inside:
+                    decay_a = math.exp(-k * min(zeta, d))
+                    decay_b = e2 / decay_a if decay_a > 1e-300 else 0.0
+                    inside = zeta <= d
+                else:
+                    decay_a, decay_b = decay_a * a_step, decay_b * b_step
+                ch, sh = (decay_a + decay_b) / norm, (decay_a - decay_b) / norm
+                horizontal_v, horizontal_a = wa * ch * c, -w2a * ch * s
+                row = starts[h] + j
+                velocity[row] += (horizontal_v * cos_chi, horizontal_v * sin_chi, -(wa * sh * s))
+                acceleration[row] += (horizontal_a * cos_chi, horizontal_a * sin_chi, -(w2a * sh * c))
+                elevation[row] += a * c
+    return velocity, acceleration, elevation
+
+
+def test_wave_kinematics_along_runs_equal_the_point_by_point_loop_bit_for_bit():
+    from ship_disturbance.waves import _runs_kinematics
+
+    rng = np.random.default_rng(3)
+    seas = [SEAS["jonswap"].packed, WaveField.regular(0.3, 3.0, 10.0, 2.0).packed]
+    seas.append(stack_seas([WaveField.jonswap_sea(0.5, 2.5, 3.3, 30.0, 1.0, 20, 3), SEAS["jonswap"]])[0])
+    for trial in range(60):
+        sea = seas[trial % 3]
+        counts = rng.integers(1, 14, rng.integers(1, 4))
+        starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        p0 = rng.normal(0.0, 3.0, (len(counts), 3))
+        p0[:, 2] = rng.uniform(-1.0, 6.0, len(counts))  # some points above the water, some below the bed
+        dp = rng.normal(0.0, 0.5, (len(counts), 3))
+        if trial % 2:
+            dp[:] = dp[0]  # runs that share their spacing, as a ship's two hulls
+        n, t = int(counts.sum()), float(rng.uniform(0.0, 100.0))
+        velocity, acceleration, elevation = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n)
+        _runs_kinematics(sea, p0, dp, starts, counts, t, velocity, acceleration, elevation)
+        expected = point_by_point(sea, p0, dp, starts, counts, t, n)
+        for got, want in zip((velocity, acceleration, elevation), expected, strict=True):
+            np.testing.assert_array_equal(got, want)

@@ -3,7 +3,15 @@ import math
 import numpy as np
 import pytest
 
-from ship_disturbance.wind import GustProcess, Windage, blendermann_coefficients, relative_wind, wind_load
+from ship_disturbance.wind import (
+    GUST_BLOCK,
+    GustProcess,
+    Windage,
+    batch_gust_step,
+    blendermann_coefficients,
+    relative_wind,
+    wind_load,
+)
 from ship_plant.vessel import load_vessel
 
 WINDAGE = Windage.from_vessel(load_vessel())
@@ -55,3 +63,38 @@ def test_gusts_are_reproducible_and_have_the_stated_statistics():
     assert a.std() == pytest.approx(2.0, rel=0.05)
     lag = 50  # 5 s = one correlation time
     assert np.corrcoef(a[:-lag], a[lag:])[0, 1] == pytest.approx(math.exp(-1), abs=0.05)
+
+
+def test_gusts_draw_blocks_of_the_stream_one_by_one_numbers_and_step_as_the_formula():
+    # the formula of the Python loop the kernel replaced, drawing one normal a step
+    sigma, correlation_time, seed = 1.3, 7.0, 11
+    rng = np.random.default_rng(seed)
+    speed = sigma * rng.standard_normal()
+    gust = GustProcess(sigma, correlation_time, seed)
+    steps = np.random.default_rng(0).choice([0.0, 0.01, 0.1, 0.01000000000000001], 3 * GUST_BLOCK)
+    for dt in steps:
+        if dt > 0:
+            decay = math.exp(-dt / correlation_time)
+            speed = decay * speed + sigma * math.sqrt(1 - decay * decay) * rng.standard_normal()
+        assert gust.step(float(dt)) == speed  # bit for bit
+    # taken and put back: the stream goes on where it was
+    stream = rng.standard_normal(GUST_BLOCK + 8)
+    taken = gust.normals(5)
+    np.testing.assert_array_equal(taken, stream[:5])
+    gust.unread(taken[2:])
+    np.testing.assert_array_equal(gust.normals(3), stream[2:5])
+    np.testing.assert_array_equal(gust.normals(GUST_BLOCK + 3), stream[5:])
+
+
+def test_batch_gust_step_equals_each_process_stepping_alone():
+    sigmas, times, dts = np.array([0.0, 1.0, 2.5, 0.7]), np.array([10.0, 5.0, 2.0, 30.0]), [0.0, 0.01, 0.1]
+    alone = [GustProcess(s, c, seed) for seed, (s, c) in enumerate(zip(sigmas, times, strict=True))]
+    together = [GustProcess(s, c, seed) for seed, (s, c) in enumerate(zip(sigmas, times, strict=True))]
+    speed = np.array([g.speed for g in together])
+    normals = np.array([g.normals(GUST_BLOCK) for g in together])
+    cursor = np.zeros(len(together), dtype=np.int64)
+    for k in range(GUST_BLOCK - 1):
+        dt = np.array([dts[(k + i) % 3] for i in range(len(alone))])
+        batch_gust_step(speed, sigmas, times, dt, normals, cursor)
+        np.testing.assert_array_equal(speed, [g.step(float(d)) for g, d in zip(alone, dt, strict=True)])
+    assert cursor[0] == 0  # sigma = 0: no draw
