@@ -377,6 +377,8 @@ class ControllerNode(Node):
             return
         self.wrench_pub.publish(make_wrench(out.total, stamp, self.body_frame_id))  # the demand
         step = self.actuation.step(out.total, x[7:], out.constraints.A)
+        if self.compensator is not None:  # no wind-up of Q^u for what the actuators cannot give
+            self.compensator.condition_on_applied(step.expected - out.total)
         allocation = step.allocation
         self._worst_actuation_residual = np.maximum(
             self._worst_actuation_residual, np.abs(allocation.residual)

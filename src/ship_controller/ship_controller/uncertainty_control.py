@@ -307,6 +307,19 @@ class UncertaintyCompensator:
         v = self.state[:, S_E : S_E + 6]
         return v[0] if self.ships == 1 else v
 
+    def condition_on_applied(self, applied_minus_demanded: Array) -> None:
+        """Anti-windup for actuators that cannot apply Q^c + Q^u (ship_controller.actuation).
+
+        nu_hat is the nominal ship under Q^c; where the actuators deliver tau_a instead of
+        the demand Q^c + Q^u, e would grow by what they fell short of, and the switching
+        term with it (measured: Q^u at 1e8 N within 3 s).  Conditioning the estimate on
+        what is applied (Hanus, Kinnaert & Henrotte 1987) drives it over the next interval
+        by M^-1 (Q + tau_a - Q^u) instead: e then holds what the model does not know,
+        whether or not Q^u could be applied.  applied_minus_demanded: (6,) or (N, 6),
+        tau_a - (Q^c + Q^u) of this step, after step()."""
+        shortfall = np.asarray(applied_minus_demanded, dtype=float).reshape(-1, 6)
+        self.state[:, S_ACCELERATION : S_ACCELERATION + 6] += shortfall @ np.linalg.inv(self.M).T
+
     def step(self, nu: Array, dt: float, nominal_acceleration: Array) -> tuple[Array, Array]:
         """(Q^u, s) at a new measurement nu, dt after the previous one (one ship).
 

@@ -74,3 +74,30 @@ def test_the_constraints_mode_reports_what_no_actuator_can_do(M_inv):
 def test_a_bad_mode_is_refused_by_name(M_inv):
     with pytest.raises(ValueError, match="actuation mode"):
         Actuation(ACTUATORS, "ideal", M_inv, RHO, DT)
+
+
+@pytest.mark.parametrize("conditioned", [False, True])
+def test_q_u_does_not_wind_up_when_conditioned_on_what_is_applied(conditioned):
+    """The nominal ship, a controller asking a constant Q^c, actuators that give half of
+    every demand: without conditioning e and Q^u grow (nothing is unknown: the model is
+    exact); conditioned on the applied force, Q^u stays near zero."""
+    from ship_controller.uncertainty_control import UncertaintyCompensator
+    from ship_plant.dynamics import make_state
+
+    model = ShipModel(load_vessel())
+    compensator = UncertaintyCompensator(model.M)
+    x = make_state(np.zeros(6), [1.0, 0, 0, 0, 0, 0])
+    Qc = np.array([2000.0, 500.0, 0.0, 1000.0, 0.0, 3000.0])
+    worst = 0.0
+    for _ in range(300):
+        nominal = model.state_derivative(x, Qc)[7:]
+        Qu, _ = compensator.step(x[7:], DT, nominal)
+        applied = 0.5 * (Qc + Qu)
+        if conditioned:
+            compensator.condition_on_applied(applied - (Qc + Qu))
+        x = x + DT * model.state_derivative(x, applied)  # Euler, as nu_hat is integrated
+        worst = max(worst, float(np.abs(Qu).max()))
+    if conditioned:
+        assert worst < 1.0  # N: nothing unknown, nothing compensated
+    else:
+        assert worst > 1e3  # measured 4.0e3 N after 3 s, and growing: the wind-up conditioning removes

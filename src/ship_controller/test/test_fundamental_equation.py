@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from ship_controller.fundamental_equation import ConstraintForce
@@ -20,8 +20,13 @@ def random_problem(seed: int, m: int):
 def test_constraints_hold_after_qc(seed, m):
     M, A, b, Q = random_problem(seed, m)
     force = ConstraintForce(M)
-    Qc = force(A, b, Q)
-    np.testing.assert_allclose(force.residual(A, b, Q, Qc), 0.0, atol=1e-9 * (1 + np.abs(b).max()))
+    solution = force.solve(A, b, Q)
+    # exact only where the rows are not near-conflicting (random rows can be: the damped
+    # compromise is tested below); found by hypothesis at m = 5, sigma ratio < 1e-2
+    assume(not solution.damped)
+    np.testing.assert_allclose(
+        force.residual(A, b, Q, solution.force), 0.0, atol=1e-9 * (1 + np.abs(b).max())
+    )
 
 
 @settings(max_examples=40, deadline=None)

@@ -47,6 +47,8 @@ def test_a_second_process_loads_the_generated_kernels_without_deriving(tmp_path)
 def test_the_cache_key_covers_every_controller_kernel_source():
     sources = {p.name for p in HERE.glob("*.py")} - {
         "__init__.py",
+        "actuation.py",  # numpy and the QP solver, no kernel
+        "allocation.py",
         "closed_loop.py",
         "controller_node.py",
         "expressions.py",
