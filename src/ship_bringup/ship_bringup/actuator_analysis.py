@@ -130,8 +130,66 @@ def actuator_metrics(run: ActuatorRun, actuators: ActuatorSet, rho: float = 1000
     return {"channels": out, "residual": rows, "steps": len(run.t), "source": actuators.source}
 
 
-def bag_actuator_metrics(bag: Path, actuator_file: str = "") -> dict | None:
-    """actuator_metrics of a bag with the actuator set of actuator_file (empty: the catamaran's)."""
-    actuators = load_actuator_set(actuator_file)
+def actuator_file_of(bag: Path) -> str | None:
+    """The actuator file the controller named on /diagnostics (actuation.actuator_file), if any."""
+    with AnyReader([Path(bag)], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        wanted = [c for c in reader.connections if c.topic == "/diagnostics"]
+        for connection, _, raw in reader.messages(connections=wanted):
+            for status in reader.deserialize(raw, connection.msgtype).status:
+                for kv in status.values:
+                    if kv.key == "actuation.actuator_file":
+                        return kv.value
+    return None
+
+
+def bag_actuator_metrics(bag: Path, actuator_file: str | None = None) -> dict | None:
+    """actuator_metrics of a bag, None if it has no actuators; the actuator set is the one the
+    run's controller named (actuator_file_of), else actuator_file (empty: the catamaran's)."""
+    named = actuator_file_of(bag)
+    actuators = load_actuator_set(named if named and Path(named).exists() else actuator_file)
     run = read_actuators(bag, actuators)
     return None if run is None else actuator_metrics(run, actuators)
+
+
+def plot_actuators(bag: Path, out_dir: Path, actuator_file: str | None = None) -> list[Path]:
+    """actuators.png: each channel's command and delivered value against its bounds."""
+    named = actuator_file_of(bag)
+    actuators = load_actuator_set(named if named and Path(named).exists() else actuator_file)
+    run = read_actuators(bag, actuators)
+    if run is None:
+        return []
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = actuators.n_channels
+    fig, axes = plt.subplots(n, 1, figsize=(9, 1.9 * n), sharex=True)
+    for ax, (i, c) in zip(np.atleast_1d(axes), enumerate(actuators.channels), strict=True):
+        scale, unit = (1e-3, "kN") if c.quantity == "thrust" else (180.0 / math.pi, "deg")
+        ax.plot(run.command_t, run.commands[:, i] * scale, lw=0.6, color="0.6", label="command")
+        ax.plot(run.t, run.delivered[:, i] * scale, lw=1.0, label="delivered")
+        for bound in (c.minimum, c.maximum):
+            ax.axhline(bound * scale, color="r", lw=0.6, ls="--")
+        ax.set_ylabel(f"{c.name}\n({unit})", fontsize=8)
+    np.atleast_1d(axes)[0].legend(loc="upper right", fontsize=7)
+    np.atleast_1d(axes)[-1].set_xlabel("t (s)")
+    fig.tight_layout()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / "actuators.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return [path]
+
+
+def add_actuator_analysis(bag: Path, metrics_path: Path, figures_dir: Path) -> list[Path]:
+    """For an actuated run: metrics.json's "actuators" and actuators.png; [] for any other."""
+    import json
+
+    summary = bag_actuator_metrics(bag)
+    if summary is None:
+        return []
+    data = json.loads(metrics_path.read_text())
+    data["actuators"] = summary
+    metrics_path.write_text(json.dumps(data, indent=2) + "\n")
+    return plot_actuators(bag, figures_dir)

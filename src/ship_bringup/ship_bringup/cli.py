@@ -208,6 +208,7 @@ def _recover(bag: Path, keep_original: bool) -> int:
 
 
 def _analyze(bag: Path, out: Path) -> int:
+    from .actuator_analysis import add_actuator_analysis
     from .analysis import metrics, plot_runs, write_metrics
 
     run = _read("analyze", bag)
@@ -216,6 +217,7 @@ def _analyze(bag: Path, out: Path) -> int:
     try:
         path = write_metrics(run, out)
         figures = plot_runs([run], out / "figures")
+        figures += add_actuator_analysis(bag, path, out / "figures")  # actuated runs only
     except OSError as exc:  # a full disk, a read-only folder: the bag is only ever read
         print(
             f"ship-sim analyze: cannot write the metrics and figures into {out}: {_why(exc)}", file=sys.stderr

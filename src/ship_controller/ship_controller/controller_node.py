@@ -313,6 +313,7 @@ class ControllerNode(Node):
             # variable spent at a bound of its reach
             rows = self._actuation_labels()[1 + self.actuation.actuators.n_channels : -1]
             values["actuation.mode"] = self.actuation.mode
+            values["actuation.actuator_file"] = self.actuation.actuators.source  # what the analysis reads
             values |= {
                 f"actuation.{r}_max": float(v)
                 for r, v in zip(rows, self._worst_actuation_residual, strict=True)
