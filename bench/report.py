@@ -5,7 +5,8 @@ replaced (bench/bench_kernels.py), their compile and cache-load times; control s
 naive formulation; the whole graph's
 lockstep rate (4 processes, and --compose) as a ratio to a bare two-process rclpy ping-pong
 measured in the same run; a 2 s scenario's wall time, first /clock and shut-down from
-outside; with BENCH_EXECUTORS=1 the executors per node; recorder throughput without loss;
+outside; each node's start alone (CPU, wall, heavy imports: bench/bench_startup.py); with
+BENCH_EXECUTORS=1 the executors per node; recorder throughput without loss;
 analysis time per 10,000 messages.
 """
 
@@ -29,6 +30,7 @@ import bench_controller  # noqa: E402
 import bench_controller_kernels  # noqa: E402
 import bench_kernels  # noqa: E402
 import bench_lockstep  # noqa: E402
+import bench_startup  # noqa: E402
 
 DT = 0.01
 
@@ -258,6 +260,7 @@ def main() -> None:
         graph, bag = graph_rows(out)
         rows += graph
         rows += lifecycle_rows()
+        rows += bench_startup.report_rows()
         if os.environ.get("BENCH_EXECUTORS"):
             rows += executor_rows(out)
         rows += recorder_rows(out)
