@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import pytest
 
-from ship_bringup.actuator_analysis import bag_actuator_metrics
+from ship_bringup.actuator_analysis import actuator_file_of, bag_actuator_metrics
 from ship_bringup.analysis import metrics, read_bag
 from ship_bringup.runner import run
 from ship_bringup.scenario import load_scenario
@@ -19,6 +19,20 @@ DURATION = 20.0  # s simulated
 SCENARIO = "river_bend_actuated_nominal"
 
 
+def controller_diagnostics_keys(bag) -> set[str]:
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    keys: set[str] = set()
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        wanted = [c for c in reader.connections if c.topic == "/diagnostics"]
+        for connection, _, raw in reader.messages(connections=wanted):
+            for status in reader.deserialize(raw, connection.msgtype).status:
+                if status.hardware_id == "ship_controller":
+                    keys |= {kv.key for kv in status.values}
+    return keys
+
+
 @pytest.fixture(scope="module")
 def sailed(tmp_path_factory):
     out = tmp_path_factory.mktemp("actuated")
@@ -26,12 +40,13 @@ def sailed(tmp_path_factory):
     assert result.ok, result.failures
     bag = out / SCENARIO / "bag"
     data = read_bag(bag)
-    return data, metrics(data), bag_actuator_metrics(bag)
+    return data, metrics(data), bag_actuator_metrics(bag), bag
 
 
 def test_the_actuated_ship_follows_the_path(sailed):
-    _, m, _ = sailed
-    # Measured 5.7e-6 m (20 s) and 4.1e-8 m for the ideal 6-DOF force (paper_path_sailing):
+    _, m, _, _ = sailed
+    # Measured 5.7e-6 m (20 s; 7.8e-6 m over 60 s) and 2.3e-8 m for the ideal 6-DOF force
+    # on the parabola (paper_path_sailing):
     # the actuators' lag and rate limits cost the path two orders of magnitude in the
     # transient, and a bound of 1e-4 m (18 times the measured) fails on any regression
     # that lets the allocation fall behind (a solve that leaves the reach, a wrong sign).
@@ -41,7 +56,7 @@ def test_the_actuated_ship_follows_the_path(sailed):
 
 
 def test_no_actuator_exceeds_its_limits_and_every_step_is_accounted_for(sailed):
-    data, _, a = sailed
+    data, _, a, _ = sailed
     steps = round(DURATION / 0.01)
     assert a is not None and a["steps"] == steps
     actuators = load_actuator_set()
@@ -59,8 +74,20 @@ def test_no_actuator_exceeds_its_limits_and_every_step_is_accounted_for(sailed):
         assert data.counts.get(f"/ship/{c.topic}", 0) >= steps, c.topic
 
 
+def test_the_controller_reports_saturation_and_the_residual_per_constraint(sailed):
+    _, _, a, bag = sailed
+    assert set(a["residual"]) == {"roll", "path", "heading", "speed"}
+    assert actuator_file_of(bag) == str(load_actuator_set().source)  # /diagnostics names the set
+    keys = controller_diagnostics_keys(bag)
+    assert {f"actuation.residual_{row}_max" for row in a["residual"]} <= keys
+    assert {f"actuation.saturated_steps.{name}" for name in load_actuator_set().force_names} <= keys
+    # calm water, the nominal ship: every constraint row is met to a small residual
+    for row, value in a["residual"].items():
+        assert value["rms"] < 1e-2, row
+
+
 def test_the_delivered_wrench_is_in_the_bag_beside_the_demand(sailed):
-    data, m, _ = sailed
+    data, m, _, _ = sailed
     assert "actuators/wrench" in data.wrenches and "control/wrench" in data.wrenches
     delivered, demanded = m["actuators/wrench_norm"], m["control/wrench_norm"]
     # calm water, the nominal ship: the actuators deliver what Q^c asks, to a few percent

@@ -16,6 +16,9 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-sympy</exec_depend>
   <exec_depend>python3-numba</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>  <!-- the allocation's fallback (scipy.optimize.lsq_linear) -->
+  <!-- No rosdep key for the allocation's QP solvers: daqp (pinned in requirements.txt,
+       installed with pip as docker/Dockerfile does), quadprog and osqp (used if installed). -->
   <!-- python3-numba: rosdep maps it for Ubuntu bionic and focal only, not noble (Jazzy);
        docker/Dockerfile apt-installs it. -->
 

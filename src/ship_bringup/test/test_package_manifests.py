@@ -38,6 +38,11 @@ THIRD_PARTY = {
     "dask": None,
     "distributed": None,
     "pyarrow": None,
+    # the allocation's QP solvers (ship_controller.allocation): daqp pinned, quadprog and osqp
+    # used if installed; none has a key in that copy of python.yaml
+    "daqp": None,
+    "quadprog": None,
+    "osqp": None,
 }
 # ROS packages are their own keys.
 ROS = {"rclpy", "builtin_interfaces", "rcl_interfaces"}
