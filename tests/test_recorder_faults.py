@@ -21,6 +21,7 @@ from ship_bringup.frames import frame_topics
 from ship_bringup.recorder_node import EXIT_BAG_ERROR
 from ship_bringup.runner import run
 from ship_bringup.scenario import load_scenario
+from ship_bringup.topics import PUBLISHED_BY, resolve
 from ship_plant.interface import WRITER_QOS, ns_to_stamp, spin_until
 
 NS = 1_000_000_000
@@ -45,6 +46,9 @@ def _bag_stamps(bag):
     return {topic: sorted(s) for topic, s in stamps.items()}
 
 
+RUN_TOPICS = {resolve(t) for topics in PUBLISHED_BY.values() for t in topics}
+
+
 def test_recorder_killed_mid_run_is_reported_and_its_bag_recovered(tmp_path):
     killed_at = []
 
@@ -67,7 +71,7 @@ def test_recorder_killed_mid_run_is_reported_and_its_bag_recovered(tmp_path):
     stamps = _bag_stamps(bag)
     frame_stamps = {t: stamps.pop(t) for t in frame_topics("/ship")}  # the recorder's own (test_frames_bag)
     assert frame_stamps["/tf"] == stamps["/ship/odom"]
-    assert len(stamps) == 10, sorted(stamps)  # every topic of the run
+    assert set(stamps) == RUN_TOPICS, sorted(stamps)  # every topic of the run
     last = {t: max(v) / NS for t, v in stamps.items()}  # on failure: which topic lagged
     for topic, times in stamps.items():
         if topic == "/diagnostics":  # once per simulated second
