@@ -661,7 +661,8 @@ class PlantNode(Node):
                 )
                 raise RunEndedError(
                     7,
-                    f"{self.consecutive_missing} consecutive steps without an accepted input on "
+                    f"{self.consecutive_missing} consecutive steps without an accepted "
+                    f"{'wrench' if all(c.kind == 'wrench' for c in late) else 'input'} on "
                     f"{', '.join(self.resolve_topic_name(c.topic) for c in late)} "
                     f"(max_missing_steps = {self.max_missing_steps}, input_timeout = {self.input_timeout} s)"
                     + (f"; {rejected}" if rejected else ""),
