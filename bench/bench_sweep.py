@@ -14,6 +14,8 @@ All measured in this one run, on this machine (which others may share: compare t
   study's duration) with --chunk 25 --batch, where Dask's start and the figures (about
   10 s together here, whatever the sweep's size) weigh less.
 Each for the nominal scenario (paper_nominal) and the compensated one (paper_uncertain_compensated).
+The graph, the loop and the batches up to N = 100 are the best of --repeat runs (default 3):
+the machine is shared, and a run slowed by other work says nothing of the code.
 """
 
 from __future__ import annotations
@@ -55,7 +57,8 @@ def graph(base: str, duration: float, folder: Path) -> dict:
     from ship_bringup.runner import run
     from ship_bringup.scenario import load_scenario
 
-    result = run(load_scenario(base), folder / f"graph-{base}", duration)
+    out = folder / f"graph-{base}-{len(list(folder.glob(f'graph-{base}-*')))}"  # a new folder per run
+    result = run(load_scenario(base), out, duration)
     assert result.ok, result.failures
     return {
         "ship_s_per_s": duration / result.wall_time,
@@ -108,10 +111,19 @@ def sweep(
     return {"ship_s_per_s": samples * duration / wall, "wall_s": wall, "samples": samples}
 
 
+def best(repeat: int, measure, *args, **kwargs) -> dict:
+    """The run of `measure` with the most ship-seconds per wall second, of `repeat`."""
+    runs = [measure(*args, **kwargs) for _ in range(max(1, repeat))]
+    return max(runs, key=lambda r: r["ship_s_per_s"]) | {"runs": len(runs)}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="shorter runs (a smoke test of the bench)")
     parser.add_argument("--json", type=Path, help="write the figures here too")
+    parser.add_argument(
+        "--repeat", type=int, default=3, help="best of this many runs (graph, loop, batch <= 100)"
+    )
     args = parser.parse_args()
     q = args.quick
     graph_s, single_s, sweep_n, sweep_s = (5.0, 5.0, 8, 5.0) if q else (20.0, 20.0, 40, 20.0)
@@ -122,12 +134,11 @@ def main() -> None:
         folder = Path(scratch)
         for base in SCENARIOS:
             r = results[base] = {}
-            r["graph"] = graph(base, graph_s, folder)
-            r["single"] = single(base, single_s, folder)
+            r["graph"] = best(args.repeat, graph, base, graph_s, folder)
+            r["single"] = best(args.repeat, single, base, single_s, folder)
             for n in sizes:
-                r[f"batch_{n}"] = batch(
-                    base, n, max(1.0, single_s * 10 / n / 4) if n > 1 else single_s, folder
-                )
+                duration = max(1.0, single_s * 10 / n / 4) if n > 1 else single_s
+                r[f"batch_{n}"] = best(args.repeat if n <= 100 else 1, batch, base, n, duration, folder)
             r["sweep"] = sweep(base, sweep_n, sweep_s, folder)
             r["sweep_batch10"] = sweep(base, sweep_n, sweep_s, folder, chunk=10, as_batch=True)
             r["study_batch25"] = sweep(base, study_n, study_s, folder, chunk=25, as_batch=True)
