@@ -1,6 +1,6 @@
 """The controller node, in-process, on near-conflicting constraints (roll + path + surge + zero
 sway) and with a path group: a bounded force, a throttled warning, /diagnostics that say so,
-the conditioning and residual in the constraint errors message."""
+the conditioning and residual in the control/analysis message."""
 
 from __future__ import annotations
 
@@ -44,7 +44,7 @@ def make_node(ros_context, parameters: dict[str, object]) -> ControllerNode:
 def drive(node: ControllerNode, x0: np.ndarray, seconds: float):
     """The node against the nominal model, step by step, as the plant's lockstep would."""
     wrenches, warnings, diagnostics, errors = Captured(), Captured(), Captured(), Captured()
-    node.wrench_pub, node.diag_pub, node.errors_pub = wrenches, diagnostics, errors
+    node.wrench_pub, node.diag_pub, node.analysis_pub = wrenches, diagnostics, errors
     node.get_logger = lambda: warnings
     model = ShipModel(load_vessel())
     x, states = np.array(x0, float), []
@@ -119,6 +119,11 @@ def test_a_path_group_adds_path_heading_and_speed_and_names_them(ros_context):
     labels = errors.calls[0][0][0].layout.dim[0].label.split(",")
     assert labels == [
         "stamp_s",
+        *(
+            f"{part}_{c}"
+            for part in ("constraint", "uncertainty")
+            for c in ("fx", "fy", "fz", "mx", "my", "mz")
+        ),
         *("roll", "roll_rate", "path", "path_rate", "heading", "heading_rate", "speed", "speed_rate"),
         *("conditioning", "residual"),
     ]
