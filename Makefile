@@ -41,11 +41,13 @@ format: $(STAMP)
 	$(VENV)/bin/ruff format .
 	$(VENV)/bin/ruff check --fix .
 
-# The performance report (one table, every row measured in one run); the switching study.
+# The performance report (one table, every row measured in one run); the switching study;
+# the sweep engine; the allocation solvers side by side.
 bench: $(STAMP)
 	$(PY) bench/report.py
 	$(PY) bench/switching_forms.py
 	$(PY) bench/bench_sweep.py
+	$(PY) bench/bench_allocation.py
 
 # The ROS way: build the packages with colcon and run their tests with colcon test, inside
 # the venv so it finds rclpy (docker/Dockerfile runs the same scripts on ros:jazzy).
