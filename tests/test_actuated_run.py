@@ -92,3 +92,26 @@ def test_the_delivered_wrench_is_in_the_bag_beside_the_demand(sailed):
     delivered, demanded = m["actuators/wrench_norm"], m["control/wrench_norm"]
     # calm water, the nominal ship: the actuators deliver what Q^c asks, to a few percent
     assert delivered["rms"] == pytest.approx(demanded["rms"], rel=0.05)
+
+
+def test_a_strangers_vrx_style_controller_sails_the_actuated_plant_and_is_analysed(tmp_path):
+    """--node controller=tests/vrx_style_driver.py: its Float64 commands drive the plant; the
+    bag has what was delivered, and the analysis works without the project's control/actuation."""
+    from pathlib import Path
+
+    from ship_bringup.actuator_analysis import add_actuator_analysis
+    from ship_bringup.analysis import write_metrics
+
+    driver = str(Path(__file__).with_name("vrx_style_driver.py"))
+    out = tmp_path / "stranger"
+    result = run(load_scenario(SCENARIO), out, duration=3.0, programs={"controller": [driver]})
+    assert result.ok, result.failures
+    metrics_path = write_metrics(read_bag(out / "bag"), tmp_path / "analysis")
+    figures = add_actuator_analysis(out / "bag", metrics_path, tmp_path / "analysis" / "figures")
+    import json
+
+    a = json.loads(metrics_path.read_text())["actuators"]
+    assert a["steps"] == 300 and [f.name for f in figures] == ["actuators.png"]
+    port = a["channels"]["port.thrust"]
+    assert 0.0 < port["delivered_max"] <= 8000.0 and port["command_minus_delivered_rms"] is None
+    assert a["residual"] == {}

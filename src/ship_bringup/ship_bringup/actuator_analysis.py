@@ -47,7 +47,9 @@ class ActuatorRun:
 
 
 def read_actuators(bag: Path, actuators: ActuatorSet, namespace: str = "/ship") -> ActuatorRun | None:
-    """The actuator series of a bag, or None if the run had no actuators."""
+    """The actuator series of a bag, or None if the run had no actuators.  Commands and
+    residuals come from the project's controller (control/actuation); with another
+    controller they are empty and only what was delivered is analysed."""
     delivered_topic = f"{namespace}/{DELIVERED_TOPIC}"
     actuation_topic = f"{namespace}/{ACTUATION_TOPIC}"
     t, delivered, command_t, commands, residuals = [], [], [], [], []
@@ -85,7 +87,8 @@ def read_actuators(bag: Path, actuators: ActuatorSet, namespace: str = "/ship") 
         np.array(command_t),
         np.array(commands).reshape(-1, n),
         [label.removeprefix("residual_") for label in labels[1 + n : -1]],
-        np.array(residuals).reshape(len(command_t), -1),
+        # a stranger's controller publishes no control/actuation: no commands nor residuals then
+        np.array(residuals).reshape(len(command_t), -1) if residuals else np.zeros((0, 0)),
     )
 
 
@@ -109,7 +112,8 @@ def actuator_metrics(run: ActuatorRun, actuators: ActuatorSet, rho: float = 1000
             "delivered_max": float(d.max(initial=-math.inf)),
             "beyond_bounds": beyond,
             "saturated_time_s": float(np.count_nonzero(at_bound) * dt),
-            "command_minus_delivered_rms": float(np.sqrt(np.mean(gap**2))) if gap.size else 0.0,
+            # None: no control/actuation in the bag (another controller)
+            "command_minus_delivered_rms": float(np.sqrt(np.mean(gap**2))) if gap.size else None,
         }
         if c.quantity == "thrust":
             entry["impulse_Ns"] = float(np.sum(np.abs(d)) * dt)
