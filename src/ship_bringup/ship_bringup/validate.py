@@ -96,6 +96,38 @@ def check_finite(scenario: Scenario, skip: tuple[str, ...] = ()) -> None:
             )
 
 
+def check_actuation(scenario: Scenario, skip: tuple[str, ...] = ()) -> None:
+    """The plant and the project's controller must agree on how control reaches the ship:
+    a plant on actuators with a controller on the ideal wrench (or the reverse) would only
+    wait startup_timeout for commands nobody sends."""
+    if "plant" not in scenario.nodes or "controller" not in scenario.nodes or "controller" in skip:
+        return
+    plant, controller = scenario.parameters["plant"], scenario.parameters["controller"]
+    control_input = plant.get("control_input", "wrench")
+    actuation = controller.get("actuation", {})
+    actuation = actuation if isinstance(actuation, dict) else {}
+    mode = actuation.get("mode", controller.get("actuation.mode", "none"))
+    where = f"scenario {scenario.path}"
+    if control_input == "actuators" and mode == "none":
+        raise ScenarioError(
+            f"{where}: plant control_input 'actuators' takes the actuators' commands, but the "
+            "controller's actuation.mode is 'none' (it sends the ideal wrench): set actuation.mode "
+            "to constraints or generalised"
+        )
+    if control_input != "actuators" and mode != "none":
+        raise ScenarioError(
+            f"{where}: controller actuation.mode '{mode}' sends actuator commands, but the plant's "
+            f"control_input is '{control_input}': set control_input: actuators"
+        )
+    plant_file = plant.get("actuator_file", "")
+    controller_file = actuation.get("actuator_file", controller.get("actuation.actuator_file", ""))
+    if control_input == "actuators" and plant_file != controller_file:
+        raise ScenarioError(
+            f"{where}: plant actuator_file {plant_file!r} and controller actuation.actuator_file "
+            f"{controller_file!r} differ: the controller allocates to the plant's actuators"
+        )
+
+
 # Packages whose source decides whether a scenario passes: a change to any file of them
 # (or to rclpy) invalidates every cached pass.
 _CHECKED_PACKAGES = ("ship_plant", "ship_controller", "ship_disturbance", "ship_bringup")
@@ -167,6 +199,7 @@ def validate(
     """
     overrides = overrides or {}
     check_finite(scenario, skip)
+    check_actuation(scenario, skip)
     key = None
     if use_cache and os.environ.get("SHIP_SIM_VALIDATE_CACHE", "1") != "0":
         with contextlib.suppress(OSError):

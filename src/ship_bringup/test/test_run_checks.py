@@ -77,3 +77,34 @@ def test_pdeathsig_preexec_ends_a_child_whose_parent_is_already_gone():
             os._exit(0)
     _, status = os.waitpid(pid, 0)
     assert os.WIFSIGNALED(status) and os.WTERMSIG(status) == signal.SIGTERM
+
+
+@pytest.mark.parametrize(
+    ("plant", "controller", "message"),
+    [
+        ({"control_input": "actuators"}, {}, "actuation.mode is 'none'"),
+        ({}, {"actuation": {"mode": "constraints"}}, "control_input is 'wrench'"),
+        (
+            {"control_input": "actuators", "actuator_file": "a.yaml"},
+            {"actuation": {"mode": "generalised", "actuator_file": "b.yaml"}},
+            "differ",
+        ),
+    ],
+)
+def test_plant_and_controller_must_agree_on_the_actuators(plant, controller, message):
+    from ship_bringup.scenario import Scenario
+    from ship_bringup.validate import ScenarioError, check_actuation
+
+    scenario = Scenario(Path("s.yaml"), "s", {"plant": plant, "controller": controller})
+    with pytest.raises(ScenarioError, match=message):
+        check_actuation(scenario)
+    check_actuation(scenario, skip=("controller",))  # a program of the user's: theirs to agree
+
+
+def test_an_actuated_plant_and_controller_that_agree_pass():
+    from ship_bringup.scenario import Scenario
+    from ship_bringup.validate import check_actuation
+
+    plant = {"control_input": "actuators"}
+    controller = {"actuation": {"mode": "constraints", "actuator_file": ""}}
+    check_actuation(Scenario(Path("s.yaml"), "s", {"plant": plant, "controller": controller}))
