@@ -23,7 +23,8 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-import yaml
+
+from .parameter_file import check_value, read_yaml
 
 Array = np.ndarray
 
@@ -372,15 +373,7 @@ def default_actuator_file() -> Path:
 def load_actuator_set(path: str | Path | None = None) -> ActuatorSet:
     """Read and validate an actuator file (the packaged catamaran set when path is None or "")."""
     path = Path(path) if path else default_actuator_file()
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ActuatorSetError(f"actuator file {path}: cannot read it: {exc.strerror}") from exc
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ActuatorSetError(f"actuator file {path}: not valid YAML: {exc}") from exc
-    return actuator_set_from_dict(data, source=str(path))
+    return actuator_set_from_dict(read_yaml(path, "actuator", ActuatorSetError), source=str(path))
 
 
 def actuator_set_from_dict(data: object, source: str = "<dict>") -> ActuatorSet:
@@ -422,7 +415,7 @@ def actuator_set_from_dict(data: object, source: str = "<dict>") -> ActuatorSet:
                 if required:
                     raise error(f"{where}.{key}", "missing field")
                 continue
-            why = _check_value(item[key], length, bound)
+            why = check_value(item[key], length, bound)
             if why:
                 raise error(f"{where}.{key}", why)
             raw = item[key]
@@ -459,7 +452,7 @@ def _channel(item: dict, actuator: str, quantity: str, where: str, error) -> Cha
         if key not in body:
             raise error(f"{where}.{key}", "missing field")
         bound = {"time_constant": ">=0", "max_rate": ">0"}.get(key, "any")
-        why = _check_value(body[key], 0, bound)
+        why = check_value(body[key], 0, bound)
         if why:
             raise error(f"{where}.{key}", why)
     lo, hi = float(body["min"]), float(body["max"])
@@ -477,19 +470,3 @@ def _channel(item: dict, actuator: str, quantity: str, where: str, error) -> Cha
         time_constant=float(body["time_constant"]),
         max_rate=float(body["max_rate"]),
     )
-
-
-def _check_value(raw: object, length: int, bound: str) -> str | None:
-    """Why raw is not a valid value of the given shape and bound, or None if it is."""
-    if length and (not isinstance(raw, list) or len(raw) != length):
-        return f"must be a list of {length} numbers, got {raw!r}"
-    for item in raw if length else [raw]:  # type: ignore[union-attr]
-        if isinstance(item, bool) or not isinstance(item, (int, float)):
-            return f"must be a number, got {item!r}"
-        if not math.isfinite(item):
-            return f"must be finite, got {item!r}"
-        if bound == ">0" and item <= 0:
-            return f"must be > 0, got {item!r}"
-        if bound == ">=0" and item < 0:
-            return f"must be >= 0, got {item!r}"
-    return None

@@ -6,15 +6,14 @@ field must be present, every unknown field is an error (it is most often a typo)
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from .kinematics import Array, skew
+from .parameter_file import check_value, read_yaml
 
 
 class VesselParameterError(ValueError):
@@ -139,15 +138,7 @@ def default_vessel_file() -> Path:
 def load_vessel(path: str | Path | None = None) -> VesselParameters:
     """Read and validate a vessel file (the packaged catamaran when path is None or "")."""
     path = Path(path) if path else default_vessel_file()
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise VesselParameterError(f"vessel file {path}: cannot read it: {exc.strerror}") from exc
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise VesselParameterError(f"vessel file {path}: not valid YAML: {exc}") from exc
-    return vessel_from_dict(data, source=str(path))
+    return vessel_from_dict(read_yaml(path, "vessel", VesselParameterError), source=str(path))
 
 
 def vessel_from_dict(data: object, source: str = "<dict>") -> VesselParameters:
@@ -172,7 +163,7 @@ def vessel_from_dict(data: object, source: str = "<dict>") -> VesselParameters:
         for name, (length, bound) in spec.items():
             if name not in body:
                 raise error(f"{section}.{name}", "missing field")
-            why = _check_value(body[name], length, bound)
+            why = check_value(body[name], length, bound)
             if why:
                 raise error(f"{section}.{name}", why)
             raw = body[name]
@@ -209,19 +200,3 @@ def vessel_from_dict(data: object, source: str = "<dict>") -> VesselParameters:
         quadratic_damping=np.array(values["quadratic"]),
         restoring_stiffness=stiffness,
     )
-
-
-def _check_value(raw: object, length: int, bound: str | None) -> str | None:
-    """Why raw is not a valid value of the given shape and bound, or None if it is."""
-    if length and (not isinstance(raw, list) or len(raw) != length):
-        return f"must be a list of {length} numbers, got {raw!r}"
-    for item in raw if length else [raw]:
-        if isinstance(item, bool) or not isinstance(item, (int, float)):
-            return f"must be a number, got {item!r}"
-        if not math.isfinite(item):
-            return f"must be finite, got {item!r}"
-        if bound == _POS and item <= 0:
-            return f"must be > 0, got {item!r}"
-        if bound == _NONNEG and item < 0:
-            return f"must be >= 0, got {item!r}"
-    return None
