@@ -11,8 +11,9 @@ All measured in this one run, on this machine (which others may share: compare t
 - the sweep end to end: run_sweep on an embedded LocalCluster of 2 processes (Dask's start,
   the per-sample node builds, Parquet, summary and figures included), one sample per task,
   and with --chunk 10 --batch; and a study-sized one, 200 samples of 60 s (the shipped
-  study's duration) with --chunk 25 --batch, where Dask's start and the figures (about
-  10 s together here, whatever the sweep's size) weigh less.
+  study's duration) with --chunk 25 --batch and with the default of `ship-sim sweep` (batch,
+  two tasks per worker: --chunk 50 here), where Dask's start and the figures (about 5 s
+  together here, whatever the sweep's size) weigh less.
 Each for the nominal scenario (paper_nominal) and the compensated one (paper_uncertain_compensated).
 The graph, the loop and the batches up to N = 100 are the best of --repeat runs (default 3):
 the machine is shared, and a run slowed by other work says nothing of the code.
@@ -97,8 +98,9 @@ def batch(base: str, n: int, duration: float, folder: Path) -> dict:
 
 
 def sweep(
-    base: str, samples: int, duration: float, folder: Path, chunk: int = 1, as_batch: bool = False
+    base: str, samples: int, duration: float, folder: Path, chunk: int | None = 1, as_batch: bool = False
 ) -> dict:
+    """run_sweep end to end; chunk None, as_batch True: the default of `ship-sim sweep`."""
     from ship_bringup.sweep_run import run_sweep
 
     path = folder / f"sweep-{base}-{samples}.yaml"
@@ -142,15 +144,21 @@ def main() -> None:
             r["sweep"] = sweep(base, sweep_n, sweep_s, folder)
             r["sweep_batch10"] = sweep(base, sweep_n, sweep_s, folder, chunk=10, as_batch=True)
             r["study_batch25"] = sweep(base, study_n, study_s, folder, chunk=25, as_batch=True)
+            r["study_default"] = sweep(base, study_n, study_s, folder, chunk=None, as_batch=True)
     print("| ship-seconds per wall second | " + " | ".join(SCENARIOS) + " |")
     print("| --- | " + " | ".join("---" for _ in SCENARIOS) + " |")
-    rows = ["graph", "single"] + [f"batch_{n}" for n in sizes] + ["sweep", "sweep_batch10", "study_batch25"]
+    rows = (
+        ["graph", "single"]
+        + [f"batch_{n}" for n in sizes]
+        + ["sweep", "sweep_batch10", "study_batch25", "study_default"]
+    )
     labels = {
         "graph": f"DDS graph (runner.run, {graph_s:g} s, start-up and shut-down included)",
         "single": "in-process loop, one ship (build excluded)",
         "sweep": f"sweep end to end, LocalCluster 2 workers, {sweep_n} x {sweep_s:g} s, 1 sample/task",
         "sweep_batch10": f"the same, --chunk 10 --batch, {sweep_n} x {sweep_s:g} s",
         "study_batch25": f"the same, --chunk 25 --batch, {study_n} x {study_s:g} s",
+        "study_default": f"the same, the default (batch, two tasks per worker), {study_n} x {study_s:g} s",
     } | {f"batch_{n}": f"batch, N = {n} (one process)" for n in sizes}
     for row in rows:
         cells = []

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import copy
 import importlib
+import itertools
 import math
 import os
 import tempfile
@@ -116,6 +117,7 @@ def _vessels_parsed_once(modules: list[str]):
                 if hasattr(module, "load_vessel"):
                     _originals.append((module, module.load_vessel))
                     module.load_vessel = _load_vessel_once
+            _patch_ros_entities()
         _patch_depth += 1
     try:
         yield
@@ -123,9 +125,55 @@ def _vessels_parsed_once(modules: list[str]):
         with _PATCH_LOCK:
             _patch_depth -= 1
             if _patch_depth == 0:
-                for module, original in _originals:
-                    module.load_vessel = original
+                for owner, original in _originals:
+                    if isinstance(owner, type):
+                        setattr(owner, original.__name__, original)
+                    else:
+                        owner.load_vessel = original
                 _originals.clear()
+
+
+class _Inert:
+    """A publisher, subscription, timer, service or client of a node built in-process: it talks to no one.
+
+    The in-process nodes never spin and what they would publish is nobody's input (discovery is
+    off); creating and destroying their rcl entities was about half of building a sample.
+    """
+
+    def publish(self, *args, **kwargs) -> None:
+        return None
+
+    def get_subscription_count(self) -> int:
+        return 0
+
+    def get_publisher_count(self) -> int:
+        return 0
+
+    def __getattr__(self, name):
+        if name.startswith("__"):
+            raise AttributeError(name)
+        return lambda *args, **kwargs: None
+
+
+def _inert(self, *args, **kwargs) -> _Inert:
+    return _Inert()
+
+
+def _patch_ros_entities() -> None:
+    """Inside _vessels_parsed_once (its lock held): the nodes' rcl entities are _Inert."""
+    from rclpy.node import Node
+    from rclpy.type_description_service import TypeDescriptionService
+
+    for owner, name, replacement in (
+        (Node, "create_publisher", _inert),
+        (Node, "create_subscription", _inert),
+        (Node, "create_timer", _inert),
+        (Node, "create_service", _inert),
+        (Node, "create_client", _inert),
+        (TypeDescriptionService, "_start_service", lambda self: None),
+    ):
+        _originals.append((owner, owner.__dict__[name]))
+        setattr(owner, name, replacement)
 
 
 def build(scenario_path: Path, overrides: dict[str, dict[str, object]]) -> SampleObjects:
@@ -137,8 +185,44 @@ def build(scenario_path: Path, overrides: dict[str, dict[str, object]]) -> Sampl
         return _build(scenario_path, overrides)
 
 
-def _build(scenario_path: Path, overrides: dict[str, dict[str, object]]) -> SampleObjects:
+_CONTEXT = None  # the rclpy context of every node built in this process
+_CONTEXT_LOCK = threading.Lock()
+
+
+def _shared_context():
+    """One rclpy context (discovery off, no /rosout) for every node built in-process.
+
+    A context per node cost a DDS participant each, three per sample; the nodes get their
+    arguments (namespace, the scenario file, the sample's -p values) as their own cli_args,
+    which gives them the same parameters as a context of their own.
+    """
+    global _CONTEXT
+    import atexit
+
     import rclpy
+
+    with _CONTEXT_LOCK:
+        if _CONTEXT is None or not _CONTEXT.ok():
+            context = rclpy.Context()
+            old = os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE")
+            os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "OFF"  # these nodes talk to no one
+            try:
+                rclpy.init(
+                    args=["--ros-args", "--log-level", "fatal", "--disable-rosout-logs"],
+                    context=context,
+                    domain_id=0,
+                )
+            finally:
+                if old is None:
+                    os.environ.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)
+                else:
+                    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = old
+            atexit.register(context.try_shutdown)
+            _CONTEXT = context
+        return _CONTEXT
+
+
+def _build(scenario_path: Path, overrides: dict[str, dict[str, object]]) -> SampleObjects:
 
     from .processes import NODE_MODULES, ros_arg
     from .validate import NODE_CLASSES
@@ -148,39 +232,19 @@ def _build(scenario_path: Path, overrides: dict[str, dict[str, object]]) -> Samp
         for name in ("plant", "controller", "disturbance"):
             if name not in overrides:
                 continue
-            args = [
-                "--ros-args",
-                "--log-level",
-                "fatal",
-                "-r",
-                "__ns:=/ship",
-                "--params-file",
-                str(scenario_path),
-            ]
+            args = ["--ros-args", "-r", "__ns:=/ship", "--params-file", str(scenario_path)]
             for key, value in overrides[name].items():
                 args += ["-p", f"{key}:={ros_arg(value)}"]
-            context = rclpy.Context()
-            old = os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE")
-            os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "OFF"  # these nodes talk to no one
-            try:
-                rclpy.init(args=args, context=context, domain_id=0)
-            finally:
-                if old is None:
-                    os.environ.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)
-                else:
-                    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = old
-            try:
-                module = importlib.import_module(NODE_MODULES[name])
-                nodes[name] = (
-                    getattr(module, NODE_CLASSES[name])(context=context, start_parameter_services=False),
-                    context,
-                )
-            except BaseException:
-                context.try_shutdown()
-                raise
-        plant = nodes["plant"][0]
-        controller = nodes.get("controller", (None,))[0]
-        disturbance = nodes.get("disturbance", (None,))[0]
+            module = importlib.import_module(NODE_MODULES[name])
+            nodes[name] = getattr(module, NODE_CLASSES[name])(
+                context=_shared_context(),
+                cli_args=args,
+                use_global_arguments=False,
+                start_parameter_services=False,
+            )
+        plant = nodes["plant"]
+        controller = nodes.get("controller")
+        disturbance = nodes.get("disturbance")
         path = None
         if controller is not None and controller.path is not None:
             p = controller.path  # as _publish_diagnostics writes it and analysis reads it back
@@ -214,9 +278,8 @@ def _build(scenario_path: Path, overrides: dict[str, dict[str, object]]) -> Samp
             ),
         )
     finally:
-        for node, context in nodes.values():
+        for node in nodes.values():
             node.destroy_node()
-            context.try_shutdown()
 
 
 def state_fault(x: np.ndarray, limits: dict[str, float]) -> str | None:
@@ -701,11 +764,26 @@ def _failed(row: dict, exc: BaseException) -> dict:
     }
 
 
+_SCENARIO_FILES: dict[str, Path] = {}  # the scenario text -> this process's file of it
+_scratch: tempfile.TemporaryDirectory | None = None
+_written = itertools.count()
+
+
+def _scenario_file(text: str) -> Path:
+    """The base scenario as a file, written once per process and text (the samples of a sweep share it)."""
+    global _scratch
+    path = _SCENARIO_FILES.get(text)
+    if path is None or not path.exists():
+        if _scratch is None or not Path(_scratch.name).exists():
+            _scratch = tempfile.TemporaryDirectory(prefix="ship-sweep-")  # removed when the process ends
+        path = Path(_scratch.name) / f"base-{next(_written)}.yaml"
+        path.write_text(text, encoding="utf-8")
+        _SCENARIO_FILES[text] = path
+    return path
+
+
 def build_task(task: dict) -> SampleObjects:
-    with tempfile.TemporaryDirectory(prefix="ship-sweep-") as scratch:
-        scenario = Path(scratch) / "base.yaml"
-        scenario.write_text(task["scenario_text"], encoding="utf-8")
-        return build(scenario, task["overrides"])
+    return build(_scenario_file(task["scenario_text"]), task["overrides"])
 
 
 def run_sample(task: dict) -> dict:

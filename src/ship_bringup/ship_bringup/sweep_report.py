@@ -1,8 +1,9 @@
 """summary.json and the figures of a sweep, from its Parquet rows.
 
 - figures/cdf.png: empirical CDF of the late (last quarter) path and roll errors, the pass threshold;
-- figures/metrics_vs_parameters.png: the key metrics against each swept parameter, and
-  figures/metric-<name>.png for every other metric;
+- figures/metrics_vs_parameters.png: the key metrics against each swept parameter, and (with
+  every_metric, `ship-sim sweep --all-figures`) figures/metric-<name>.png for every other metric:
+  19 more figures, about 3/4 of the report's time (drawing a figure costs 0.3-0.5 s);
 - figures/pass_fraction.png: the pass fraction in bins of each swept parameter;
 - figures/eq40_margin.png: the late path error against the eq. 40 gain-condition margin
   1 - n sigma dM / (1 + dM) - alpha0 at each sample's actual dM.
@@ -134,7 +135,7 @@ def _binned(values: np.ndarray, good: np.ndarray, low: float, high: float, bins:
     return out
 
 
-def plot(sweep, rows: list[dict], out_dir: Path) -> list[Path]:
+def plot(sweep, rows: list[dict], out_dir: Path, every_metric: bool = False) -> list[Path]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -211,7 +212,7 @@ def plot(sweep, rows: list[dict], out_dir: Path) -> list[Path]:
             scatter_row(axes[i], key)
         axes[0, 0].legend(fontsize=7)
         save(fig, "metrics_vs_parameters.png")
-        for key in metric_keys:
+        for key in metric_keys if every_metric else ():
             if key in key_metrics:
                 continue
             fig, axes = plt.subplots(1, len(params), figsize=(2.6 * len(params), 2.4), squeeze=False)
@@ -259,14 +260,17 @@ def plot(sweep, rows: list[dict], out_dir: Path) -> list[Path]:
     return written
 
 
-def write_report(sweep, out: Path, plan: list[dict], wall_s: float | None = None) -> dict:
+def write_report(
+    sweep, out: Path, plan: list[dict], wall_s: float | None = None, every_metric: bool = False
+) -> dict:
+    """summary.json and the figures (every_metric: also one figure per metric beyond the key ones)."""
     from .sweep_run import read_rows
 
     rows = read_rows(out)
     summary = summarize(sweep, rows, plan, wall_s)
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_plain) + "\n")
     if rows:
-        summary["figures"] = [str(p) for p in plot(sweep, rows, out / "figures")]
+        summary["figures"] = [str(p) for p in plot(sweep, rows, out / "figures", every_metric)]
     return summary
 
 

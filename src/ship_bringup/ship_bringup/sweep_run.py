@@ -8,8 +8,9 @@ The output folder::
     DIR/results/part-*.parquet  the rows, one file per flush (written to a temporary name, then renamed)
     DIR/summary.json, DIR/figures/   from sweep_report, once every sample has its row
 
-Tasks: `chunk` samples per Dask task (default 1: one ship per task), run one after another or,
-with `batch`, stepped together along a batch axis (sweep_engine.simulate_batch).  The client gathers
+Tasks: `chunk` samples per Dask task (default: two tasks per worker thread, at most MAX_CHUNK
+samples), stepped together along a batch axis (sweep_engine.simulate_batch, the default) or,
+without `batch`, run one after another.  The client gathers
 results as they complete and flushes them at least every `flush_s` seconds (default 2 s)
 as a new part file; a part is complete or absent (os.replace), so a kill -9 of the sweep
 loses at most the rows of the last `flush_s` and of the tasks in flight.  `--resume` reads
@@ -18,7 +19,9 @@ design.json and every part, and submits only the samples without a row.
 
 from __future__ import annotations
 
+import argparse
 import json
+import math
 import os
 import shutil
 import sys
@@ -206,6 +209,15 @@ class Progress:
             self.stream.write("\n")
 
 
+MAX_CHUNK = 100  # ships per batch: the batch step gains little beyond (bench_sweep: N = 100 against 1,000)
+
+
+def auto_chunk(samples: int, workers: int) -> int:
+    """Samples per task when --chunk is not given: two tasks per worker (a late one evens out
+    the ends), at most MAX_CHUNK ships."""
+    return max(1, min(MAX_CHUNK, math.ceil(samples / (2 * max(1, workers)))))
+
+
 def run_sweep(
     sweep_file: Path | None,
     out: Path,
@@ -213,12 +225,17 @@ def run_sweep(
     scheduler: str | None = None,
     workers: int = 2,
     resume: bool = False,
-    chunk: int = 1,
+    chunk: int | None = None,
     flush_s: float = 2.0,
     progress: bool = True,
-    batch: bool = False,
+    batch: bool = True,
+    all_figures: bool = False,
 ) -> dict:
-    """Run (or resume) a sweep into out; returns summary.json's content."""
+    """Run (or resume) a sweep into out; returns summary.json's content.
+
+    chunk None: auto_chunk of the samples to run over the cluster's worker threads; all_figures:
+    also a figure of every metric against the parameters (sweep_report.plot's every_metric).
+    """
     from distributed import Client, LocalCluster, as_completed
 
     from .sweep_report import write_report
@@ -250,6 +267,8 @@ def run_sweep(
             client = Client(cluster)
             parent = os.getpid()
         try:
+            if chunk is None:
+                chunk = auto_chunk(len(tasks), sum(client.nthreads().values()) or workers)
             chunks = [tasks[i : i + chunk] for i in range(0, len(tasks), chunk)]
             futures = [client.submit(run_tasks, c, parent, batch, pure=False) for c in chunks]
             buffer: list[dict] = []
@@ -271,8 +290,7 @@ def run_sweep(
                 cluster.close()
     if meter is not None:
         meter.close()
-    summary = write_report(sweep, out, plan, wall_s=time.monotonic() - start)
-    return summary
+    return write_report(sweep, out, plan, wall_s=time.monotonic() - start, every_metric=all_figures)
 
 
 # ---- replay: one sample over DDS ----------------------------------------------------------
@@ -359,11 +377,24 @@ def add_parser(sub) -> None:
         "--scheduler", help="a running Dask scheduler, e.g. tcp://host:8786 (default: a LocalCluster)"
     )
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="LocalCluster worker processes")
-    p.add_argument("--chunk", type=int, default=1, help="samples per Dask task (default 1)")
     p.add_argument(
-        "--batch", action="store_true", help="step the samples of a chunk together (N ships on a batch axis)"
+        "--chunk",
+        type=int,
+        help=f"samples per Dask task (default: two tasks per worker, at most {MAX_CHUNK} samples)",
+    )
+    p.add_argument(
+        "--batch",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="step the samples of a chunk together, N ships on a batch axis, each bit for bit its "
+        "single run (default); --no-batch: one after another",
     )
     p.add_argument("--resume", action="store_true", help="compute only the samples without a row in DIR")
+    p.add_argument(
+        "--all-figures",
+        action="store_true",
+        help="also figures/metric-NAME.png, every metric against every parameter (about 8 s more)",
+    )
     p.add_argument(
         "--flush-s", type=float, default=2.0, help="write finished rows at least this often, s (default 2)"
     )
@@ -392,7 +423,7 @@ def main(args) -> int:
             if args.out is None:
                 raise SweepError("--out DIR is needed")
             sweep_file, out = args.target, args.out
-        if args.workers < 1 or args.chunk < 1:
+        if args.workers < 1 or (args.chunk is not None and args.chunk < 1):
             raise SweepError("--workers and --chunk must be >= 1")
         summary = run_sweep(
             sweep_file,
@@ -405,6 +436,7 @@ def main(args) -> int:
             flush_s=args.flush_s,
             progress=not args.no_progress,
             batch=args.batch,
+            all_figures=args.all_figures,
         )
     except SweepError as exc:
         print(f"ship-sim sweep: {exc}", file=sys.stderr)
