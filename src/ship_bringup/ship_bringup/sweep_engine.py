@@ -176,16 +176,39 @@ def _patch_ros_entities() -> None:
         setattr(owner, name, replacement)
 
 
+_builders = 0  # open building() blocks
+
+
+@contextmanager
+def building():
+    """The builds inside share one rclpy context, shut down at the end (before any simulation).
+
+    A context left open while a chunk simulates made its samples about 5 % slower in the Dask
+    workers (its DDS participant's threads); one per block costs one participant per chunk.
+    """
+    global _builders, _CONTEXT
+    with _CONTEXT_LOCK:
+        _builders += 1
+    try:
+        yield
+    finally:
+        with _CONTEXT_LOCK:
+            _builders -= 1
+            if _builders == 0 and _CONTEXT is not None:
+                _CONTEXT.try_shutdown()
+                _CONTEXT = None
+
+
 def build(scenario_path: Path, overrides: dict[str, dict[str, object]]) -> SampleObjects:
     """The node classes built in-process with the scenario file and the overrides (ValueError naming why)."""
     from .processes import NODE_MODULES
 
     names = [NODE_MODULES[n] for n in ("plant", "controller", "disturbance") if n in overrides]
-    with _vessels_parsed_once(names):
+    with building(), _vessels_parsed_once(names):
         return _build(scenario_path, overrides)
 
 
-_CONTEXT = None  # the rclpy context of every node built in this process
+_CONTEXT = None  # the rclpy context of the nodes built in the open building() block
 _CONTEXT_LOCK = threading.Lock()
 
 
@@ -197,8 +220,6 @@ def _shared_context():
     which gives them the same parameters as a context of their own.
     """
     global _CONTEXT
-    import atexit
-
     import rclpy
 
     with _CONTEXT_LOCK:
@@ -217,7 +238,6 @@ def _shared_context():
                     os.environ.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)
                 else:
                     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = old
-            atexit.register(context.try_shutdown)
             _CONTEXT = context
         return _CONTEXT
 
@@ -807,11 +827,12 @@ def run_batch(tasks: list[dict]) -> list[dict]:
     start = time.perf_counter()
     rows = [_row_of(task) for task in tasks]
     built: dict[int, SampleObjects] = {}
-    for i, task in enumerate(tasks):
-        try:
-            built[i] = build_task(task)
-        except Exception as exc:
-            rows[i] = _failed(rows[i], exc)
+    with building():
+        for i, task in enumerate(tasks):
+            try:
+                built[i] = build_task(task)
+            except Exception as exc:
+                rows[i] = _failed(rows[i], exc)
     try:
         runs = simulate_batch(list(built.values()))
         for (i, objects), run in zip(built.items(), runs, strict=True):
