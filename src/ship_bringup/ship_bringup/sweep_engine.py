@@ -183,7 +183,7 @@ _builders = 0  # open building() blocks
 def building():
     """The builds inside share one rclpy context, shut down at the end (before any simulation).
 
-    A context left open while a chunk simulates made its samples about 5 % slower in the Dask
+    A context left open while a chunk simulates made its samples about 8 % slower in the Dask
     workers (its DDS participant's threads); one per block costs one participant per chunk.
     """
     global _builders, _CONTEXT
