@@ -6,7 +6,8 @@
   ship-sim compare BAG [BAG ...] --out DIR [--labels A B ...]
   ship-sim recover BAG [--keep-original]
   ship-sim list
-  ship-sim sweep SWEEP.yaml --out DIR [--samples N] [--scheduler ADDRESS] [--workers K] [--chunk C [--batch]]
+  ship-sim sweep SWEEP.yaml --out DIR [--samples N] [--scheduler ADDRESS] [--workers K]
+                 [--chunk C] [--no-batch] [--all-figures]
   ship-sim sweep DIR --resume | --replay K
 SCENARIO is a params file or the name of a packaged one (ship-sim list).
 
