@@ -29,6 +29,8 @@ from rosbags.typesys import Stores, get_typestore
 
 from ship_plant.actuators import ActuatorSet, load_actuator_set
 
+from .analysis import save_figure
+
 DELIVERED_TOPIC = "actuators/delivered"  # ship_plant.plant_node.ACTUATOR_STATE_TOPIC
 ACTUATION_TOPIC = "control/actuation"  # ship_controller.controller_node.ACTUATION_TOPIC
 NS_PER_S = 1e9
@@ -178,12 +180,8 @@ def plot_actuators(bag: Path, out_dir: Path, actuator_file: str | None = None) -
         ax.set_ylabel(f"{c.name}\n({unit})", fontsize=8)
     np.atleast_1d(axes)[0].legend(loc="upper right", fontsize=7)
     np.atleast_1d(axes)[-1].set_xlabel("t (s)")
-    fig.tight_layout()
     out_dir.mkdir(parents=True, exist_ok=True)
-    path = out_dir / "actuators.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return [path]
+    return [save_figure(fig, out_dir / "actuators.png")]
 
 
 def add_actuator_analysis(bag: Path, metrics_path: Path, figures_dir: Path) -> list[Path]:

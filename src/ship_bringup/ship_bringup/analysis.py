@@ -410,6 +410,17 @@ def write_metrics(run: RunData, out_dir: Path) -> Path:
     return path
 
 
+def save_figure(fig, path: Path) -> Path:
+    """Every figure of the analysis, the sweep report and the actuators the same way: laid out,
+    110 dpi, closed (matplotlib keeps open figures)."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 COORDINATES = ["X (N)", "Y (N)", "Z (N)", "K (N m)", "M (N m)", "N (N m)"]
 
 
@@ -424,11 +435,7 @@ def plot_runs(runs: list[RunData], out_dir: Path) -> list[Path]:
     written: list[Path] = []
 
     def save(fig, name: str) -> None:
-        path = out_dir / name
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+        written.append(save_figure(fig, out_dir / name))
 
     # Figs. 5, 9, 10: the path in the x-y plane against the curve (y = x^2 unless the bag names one)
     fig, ax = plt.subplots(figsize=(6, 5))

@@ -23,7 +23,6 @@ from __future__ import annotations
 import copy
 import importlib
 import itertools
-import math
 import os
 import tempfile
 import threading
@@ -303,25 +302,17 @@ def _build(scenario_path: Path, overrides: dict[str, dict[str, object]]) -> Samp
 
 
 def state_fault(x: np.ndarray, limits: dict[str, float]) -> str | None:
-    """The plant node's check_state: why x ends a run, or None."""
-    from ship_plant.plant_node import STATE_LIMITS
+    """The plant node's check_state (ship_plant.state_limits): why x ends a run, or None."""
+    from ship_plant.state_limits import STATE_LIMITS, beyond_limits
 
-    v = x.tolist()  # Python floats: a dozen math calls cost less than one numpy reduction
-    if not all(map(math.isfinite, v)):
+    fault = beyond_limits(x, limits)
+    if fault is None:
+        return None
+    name, value = fault
+    if name == "finite":
         return "the state is not finite"
-    measures = {
-        "speed": math.sqrt(v[7] * v[7] + v[8] * v[8] + v[9] * v[9]),
-        "angular_rate": math.sqrt(v[10] * v[10] + v[11] * v[11] + v[12] * v[12]),
-        "heave": abs(v[2]),
-        "distance": math.hypot(v[0], v[1]),
-    }
-    for name, value in measures.items():
-        if value > limits[name]:
-            _, quantity, unit = STATE_LIMITS[name]
-            return (
-                f"{name} {quantity} = {value:.4g} {unit} beyond state_limits.{name} = {limits[name]:g} {unit}"
-            )
-    return None
+    _, quantity, unit = STATE_LIMITS[name]
+    return f"{name} {quantity} = {value:.4g} {unit} beyond state_limits.{name} = {limits[name]:g} {unit}"
 
 
 def wrench_fault(name: str, tau: np.ndarray, max_abs: float) -> str | None:

@@ -141,16 +141,14 @@ def plot(sweep, rows: list[dict], out_dir: Path, every_metric: bool = False) -> 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .analysis import save_figure
+
     out_dir.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     good = passed(rows, sweep.pass_metric, sweep.pass_max)
 
     def save(fig, name: str) -> None:
-        path = out_dir / name
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+        written.append(save_figure(fig, out_dir / name))
 
     present = [(k, label) for k, label in LATE_ERRORS if any(r.get(k) is not None for r in rows)]
     if present:

@@ -58,6 +58,7 @@ from .interface import (
     wrench_to_array,
 )
 from .kinematics import quaternion_to_rotation
+from .state_limits import STATE_LIMITS, beyond_limits
 from .vessel import load_vessel
 
 INPUT_TOPICS = {"control": CONTROL_WRENCH_TOPIC, "disturbance": DISTURBANCE_WRENCH_TOPIC}
@@ -72,20 +73,6 @@ TIMEOUT_POLICIES = ("hold", "zero", "stop")
 # plant's reader a moment after the plant learnt of it.  The project's own clients wait
 # for that match themselves; this covers any other ROS 2 client.
 GRAPH_SETTLE_S = 0.2
-# The plant checks its state against these every step (parameters state_limits.<name>):
-# beyond them the 6-DOF model of an 18 m displacement catamaran means nothing, and a run
-# there is a diverging controller or a bad input, ended with exit code 6.
-STATE_LIMITS = {
-    # 25 m/s = 49 kn: Froude number U / sqrt(g L) = 25 / sqrt(9.81 * 18) = 1.9, far into
-    # planing, where the hull's linear + quadratic damping model does not hold.
-    "speed": (25.0, "|[u v w]|", "m/s"),
-    # 3 rad/s = 172 deg/s: a 30 deg roll at a 2 s period peaks at 0.94 rad/s.
-    "angular_rate": (3.0, "|[p q r]|", "rad/s"),
-    # 10 m from the equilibrium draught (1.33 m): the ship has left the water or sunk.
-    "heave": (10.0, "|z| from the equilibrium draught", "m"),
-    # 1,000 km from the origin of world_ned: numerically still fine, no longer one river.
-    "distance": (1.0e6, "horizontal distance from the origin", "m"),
-}
 
 
 class RunEndedError(Exception):
@@ -498,22 +485,18 @@ class PlantNode(Node):
 
     def check_state(self, x: np.ndarray) -> None:
         """Raise RunEndedError (exit 6) if x is not finite or beyond a state limit."""
-        if not np.all(np.isfinite(x)):
+        fault = beyond_limits(x, self.limits)
+        if fault is None:
+            return
+        name, value = fault
+        if name == "finite":
             raise RunEndedError(6, f"the state after step {self.step} is not finite: {np.array2string(x)}")
-        measures = {
-            "speed": math.sqrt(x[7] * x[7] + x[8] * x[8] + x[9] * x[9]),
-            "angular_rate": math.sqrt(x[10] * x[10] + x[11] * x[11] + x[12] * x[12]),
-            "heave": abs(x[2]),
-            "distance": math.hypot(x[0], x[1]),
-        }
-        for name, value in measures.items():
-            if value > self.limits[name]:
-                _, quantity, unit = STATE_LIMITS[name]
-                raise RunEndedError(
-                    6,
-                    f"{name} {quantity} = {value:.4g} {unit} after step {self.step} is beyond "
-                    f"state_limits.{name} = {self.limits[name]:g} {unit}",
-                )
+        _, quantity, unit = STATE_LIMITS[name]
+        raise RunEndedError(
+            6,
+            f"{name} {quantity} = {value:.4g} {unit} after step {self.step} is beyond "
+            f"state_limits.{name} = {self.limits[name]:g} {unit}",
+        )
 
     def _foreign_publishers(self) -> bool:
         """A cheap look (4 us a topic) for what check_sole_publisher would refuse.
