@@ -25,12 +25,12 @@ run: $(STAMP)
 # DDS tests run in parallel (pytest-xdist): each test takes its own ROS_DOMAIN_ID
 # (tests/conftest.py); --dist loadfile keeps a file's module fixtures in one worker.
 TEST_WORKERS ?= 3
-# A DDS test that fails is run again (pytest-rerunfailures; the log lists every rerun):
+# A DDS test that fails is run again (pytest-rerunfailures; -rR names every rerun in the summary):
 # in two clean-clone runs of the 658 tests on a loaded 2-core machine, three failed once
 # each (one since fixed, one reworded, one not understood: see the README).
 TEST_RERUNS ?= 2
 test: $(STAMP)
-	@$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile --reruns $(TEST_RERUNS); rc=$$?; \
+	@$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile --reruns $(TEST_RERUNS) -rR; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests" >&2; fi; exit $$rc
 
 lint: $(STAMP)
