@@ -164,14 +164,20 @@ def ros_environment(domain_id: int) -> dict[str, str]:
     return env
 
 
-# Linux prctl(2): the signal a child gets when the thread that forked it ends (with its
-# process, SIGKILL included).  Looked up before any fork: the child only makes the call.
-_PR_SET_PDEATHSIG = 1
+# Linux prctl(2): PR_SET_PDEATHSIG, the signal a child gets when the thread that forked it
+# ends (with its process, SIGKILL included).  Looked up before any fork: the child only
+# makes the call.
+PR_SET_PDEATHSIG = 1
 _LIBC = ctypes.CDLL(None, use_errno=True)
 _PRCTL = _LIBC.prctl
 _PRCTL.argtypes = [ctypes.c_int, ctypes.c_ulong, ctypes.c_ulong, ctypes.c_ulong, ctypes.c_ulong]
 _PRCTL.restype = ctypes.c_int
-_SIGTERM = int(signal.SIGTERM)
+SIGTERM = int(signal.SIGTERM)
+
+
+def prctl(option: int, value: int) -> int:
+    """prctl(2) with one argument: 0, or -1 on failure."""
+    return _PRCTL(option, value, 0, 0, 0)
 
 
 def _die_with_parent(parent_pid: int):
@@ -184,9 +190,9 @@ def _die_with_parent(parent_pid: int):
     """
 
     def preexec() -> None:
-        _PRCTL(_PR_SET_PDEATHSIG, _SIGTERM, 0, 0, 0)
+        prctl(PR_SET_PDEATHSIG, SIGTERM)
         if os.getppid() != parent_pid:
-            os.kill(os.getpid(), _SIGTERM)
+            os.kill(os.getpid(), SIGTERM)
 
     return preexec
 
@@ -196,7 +202,7 @@ class NodeProcess:
     """One node running as a child process, its output in a log file."""
 
     name: str
-    popen: subprocess.Popen
+    popen: subprocess.Popen  # or a forkserver.ForkedProcess (the same calls)
     log_path: Path
     _log: object = field(repr=False, default=None)
     stopped_with: str | None = None  # the last signal stop() had to send, None if it ended by itself
@@ -219,10 +225,13 @@ class NodeProcess:
         program: list[str] | None = None,
         argv: list[str] | None = None,
         members: tuple[str, ...] = (),
+        server=None,
     ) -> NodeProcess:
         """program: the Python arguments before --ros-args, e.g. [script.py] or [-m, module].
 
         argv: the whole command after the interpreter instead (a container: its own arguments).
+        server: a forkserver.ForkServer of the run; a packaged module (`-m` one it preloaded)
+        is then forked from it instead of started afresh.
         """
         if argv is not None:
             cmd = [sys.executable, *argv]
@@ -235,6 +244,12 @@ class NodeProcess:
                 cmd += ["-p", f"{key}:={ros_arg(value)}"]
         log_dir.mkdir(parents=True, exist_ok=True)
         log_path = log_dir / f"{name}.log"
+        if server is not None and cmd[1] == "-m" and server.preloaded(cmd[2]):
+            if server.domain_id != domain_id:
+                raise ValueError(f"{name}: the fork server runs domain {server.domain_id}, not {domain_id}")
+            log_path.write_text("")
+            popen = server.spawn(name, cmd[2], cmd[3:], log_path)
+            return cls(name, popen, log_path, None, members=tuple(members))
         log = open(log_path, "w")  # noqa: SIM115 (closed in wait/stop)
         try:
             popen = subprocess.Popen(

@@ -133,7 +133,7 @@ def run(
     # the runner's own participant (progress, /clock) discovers as fast as the nodes
     if PROFILE_ENV not in os.environ and (profile := fastdds_profile()) is not None:
         os.environ[PROFILE_ENV] = profile
-    with _StopSignals() as stop, _domain_lock(domain_id) as lock:
+    with _StopSignals() as stop, _domain_lock(domain_id) as lock, _fork_server(lock.domain_id) as server:
         result = RunResult(out_dir=out_dir, domain_id=lock.domain_id, duration=_duration(scenario, duration))
         processes: dict[str, NodeProcess] = {}
         composed = _composed(scenario, programs, compose) if compose else []
@@ -148,7 +148,7 @@ def run(
         try:
             if composed:
                 processes[CONTAINER] = _start_container(
-                    scenario, composed, overrides, lock.domain_id, out_dir, out_existed, monitor
+                    scenario, composed, overrides, lock.domain_id, out_dir, out_existed, monitor, server
                 )
             for name in sorted(scenario.nodes, key=START_ORDER.index):
                 if stop.received:
@@ -162,7 +162,10 @@ def run(
                     out_dir / "logs",
                     overrides=overrides[name],
                     program=programs.get(name),
+                    server=server,
                 )
+            if server is not None:
+                server.close()  # every node forked: nothing more to start
             if on_started is not None and not stop.received:  # a hook for tests: the processes, the domain
                 on_started(processes, lock.domain_id)
             if not stop.received:
@@ -234,6 +237,7 @@ def _start_container(
     out_dir: Path,
     out_existed: bool,
     monitor: ProgressMonitor,
+    server=None,
 ) -> NodeProcess:
     """Start the container and wait until it built its nodes; a bad parameter raises ScenarioError
     (out_dir removed again: nothing of the run is left) before any node steps."""
@@ -247,6 +251,7 @@ def _start_container(
         out_dir / "logs",
         argv=["-m", CONTAINER_MODULE, json.dumps(spec)],
         members=tuple(composed),
+        server=server,
     )
     while True:
         text = _read(process.log_path)
@@ -386,6 +391,22 @@ class _StopSignals:
     def __exit__(self, *exc) -> None:
         for signum, handler in self._previous.items():
             signal.signal(signum, handler)
+
+
+@contextlib.contextmanager
+def _fork_server(domain_id: int):
+    """The run's fork server (ship_bringup.forkserver), preloading while the scenario is checked;
+    None with SHIP_SIM_FORKSERVER=0.  Closed when the run's nodes are started, or at the end."""
+    from .forkserver import ForkServer, fork_server_wanted
+
+    if not fork_server_wanted():
+        yield None
+        return
+    server = ForkServer(domain_id)
+    try:
+        yield server
+    finally:
+        server.close()
 
 
 def _domain_lock(domain_id: int | None) -> DomainLock:
