@@ -3,9 +3,9 @@
 A node process spends about 0.7 s of CPU before it builds its node: Python, numpy, numba
 (0.37 s alone), rclpy, scipy.linalg (numba's BLAS check), the kernels loaded from their
 cache.  Four of them on two cores put the first /clock 2.3 s after `ship-sim run`.  The
-fork server pays that once, while the runner checks the scenario, and then forks each node
-process from itself: the child starts with every module imported and every kernel loaded,
-and only builds its node (README, "The graph's speed").
+fork server pays the imports once, while the runner checks the scenario, and then forks
+each node process from itself: the child starts with every module imported, loads its own
+kernels from their cache and builds its node (README, "The graph's speed").
 
 The server is a process of its own, started clean (no rclpy context, no DDS participant,
 no thread: forking is safe).  Each node process is forked twice (server -> intermediate ->
@@ -182,14 +182,16 @@ def fork_server_wanted() -> bool:
 
 
 def preload() -> None:
-    """Import every node and load (or compile) every kernel the nodes call, as a node would."""
+    """Import every node, and what numba imports when a process loads its first kernel.
+
+    The kernels themselves each node loads from their cache after the fork, only its own and
+    in parallel with the others (measured: loading all of them here, 0.35 s, made the start
+    slower by 0.1-0.5 s).
+    """
     import importlib
 
-    for module in PRELOADED:
+    for module in (*PRELOADED, "numba.np.arraymath"):  # numba.np.arraymath: scipy.linalg, 0.14 s
         importlib.import_module(module)
-    from .kernels import warm_kernels
-
-    warm_kernels()
 
 
 def _become_node(request: dict, runner_pid: int) -> None:

@@ -1,10 +1,9 @@
 """Compile, or load from the on-disk cache, every numba kernel the nodes call.
 
 `make venv` runs it once after installing (scripts/compile_kernels.py), so the first run
-or test does not pay the compilation (about 10 s on the project's 2-core machine); the
-runner's fork server (ship_bringup.forkserver) runs it before it forks the nodes, so they
-start with every kernel loaded.  It runs the in-process closed loop of the compensated river
-scenario for a few steps: the same calls the nodes make.
+or test does not pay the compilation (about 10 s on the project's 2-core machine).  It
+runs the in-process closed loop of the compensated river scenario for a few steps: the
+same calls the nodes make.
 """
 
 from __future__ import annotations
