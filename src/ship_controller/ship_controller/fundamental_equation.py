@@ -33,9 +33,13 @@ sailing sets (roll, path, heading, speed) have sigma_min / sigma_max >= 0.77, un
 
 Compiled, batch-first (ship_controller.jit): `_constraint_force` is the formula for one
 ship, `batch_constraint_force` runs it over a leading axis of N ships, and ConstraintForce
-is the wrapper (one ship: solve; N ships: solve_batch).  The SVD is numba's np.linalg.svd
-(LAPACK gesdd, as numpy's).  A non-finite B (numpy raised LinAlgError) gives a NaN force
-and conditioning instead of an exception, so one diverging ship of a batch stops no other.
+is the wrapper (one ship: solve; N ships: solve_batch).  The SVD is a one-sided Jacobi SVD
+of the equilibrated rows (_row_jacobi_svd), which replaced LAPACK's gesdd (numba's
+np.linalg.svd): 2.5 -> 0.2 us for two rows, 6.2 -> 1.5-1.9 us for four, measured side by side
+here; x the same to 2e-14 relative where sigma_min / sigma_max > 1e-2, to 2e-10 for
+near-dependent rows, whose small singular values gesdd gives only to eps sigma_max.  A
+non-finite B (numpy raised LinAlgError) gives a NaN force and conditioning instead of an
+exception, so one diverging ship of a batch stops no other.
 """
 
 from __future__ import annotations
@@ -107,21 +111,78 @@ def _robust_least_squares(B, r, tolerance, x):
     if not finite:
         x[:] = np.nan
         return np.nan
-    U, sigma, Vt = np.linalg.svd(Be, full_matrices=False)
-    k = sigma.shape[0]
-    sigma_max = sigma[0] if k > 0 and sigma[0] > 0 else 0.0
+    U = np.empty((m, m))
+    sigma = np.empty(m)
+    _row_jacobi_svd(Be, U, sigma)  # Be now holds the rows sigma_c v_c^T
+    sigma_max, sigma_min = 0.0, np.inf
+    for c in range(m):
+        sigma_max = max(sigma_max, sigma[c])
+        sigma_min = min(sigma_min, sigma[c])
     x[:] = 0.0
     if sigma_max == 0.0:
         return 0.0
     threshold = tolerance * sigma_max
-    for c in range(k):  # x = V diag(gains) U^T re
+    for c in range(m):  # x = V diag(gains) U^T re, v_c = (row c of Be) / sigma_c
+        if sigma[c] == 0.0:  # an exactly dependent (or zero) row: gain 0
+            continue
         ur = 0.0
         for i in range(m):
             ur += U[i, c] * re[i]
-        w = _damped_inverse_gain(sigma[c], threshold) * ur
+        w = _damped_inverse_gain(sigma[c], threshold) * ur / sigma[c]
         for j in range(n):
-            x[j] += Vt[c, j] * w
-    return sigma[k - 1] / sigma_max if m <= n else 0.0
+            x[j] += Be[c, j] * w
+    return sigma_min / sigma_max if m <= n else 0.0
+
+
+JACOBI_SWEEPS = 30  # at most; two rows converge in one rotation, four in 3-4 sweeps
+JACOBI_TOLERANCE = 1e-15  # rows i, j count as orthogonal when |w_i . w_j| <= this |w_i| |w_j|
+
+
+@kernel
+def _row_jacobi_svd(W, U, sigma):
+    """One-sided (Hestenes) Jacobi SVD of W (m, n) by rotating its rows: W = U diag(sigma) V^T.
+
+    On return the rows of W are orthogonal, row c = sigma_c v_c^T, U (m, m) orthogonal and
+    sigma (m,) the row norms (unsorted; m - n of them zero for m > n).  Each rotation makes
+    two rows orthogonal (Golub & Van Loan, Matrix Computations, 4th ed., 8.6.4); no workspace
+    and no copies, so for the few rows of a constraint set it is 4-12x faster than gesdd
+    (module docstring), and its small singular values are accurate relative to themselves.
+    """
+    m, n = W.shape
+    for i in range(m):
+        for j in range(m):
+            U[i, j] = 1.0 if i == j else 0.0
+    for _ in range(JACOBI_SWEEPS):
+        rotated = False
+        for i in range(m - 1):
+            for j in range(i + 1, m):
+                alpha, beta, gamma = 0.0, 0.0, 0.0
+                for k in range(n):
+                    alpha += W[i, k] * W[i, k]
+                    beta += W[j, k] * W[j, k]
+                    gamma += W[i, k] * W[j, k]
+                if gamma == 0.0 or abs(gamma) <= JACOBI_TOLERANCE * math.sqrt(alpha * beta):
+                    continue
+                rotated = True
+                zeta = (beta - alpha) / (2.0 * gamma)
+                t = math.copysign(1.0, zeta) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+                c = 1.0 / math.sqrt(1.0 + t * t)
+                s = c * t
+                for k in range(n):
+                    wi, wj = W[i, k], W[j, k]
+                    W[i, k] = c * wi - s * wj
+                    W[j, k] = s * wi + c * wj
+                for k in range(m):
+                    ui, uj = U[k, i], U[k, j]
+                    U[k, i] = c * ui - s * uj
+                    U[k, j] = s * ui + c * uj
+        if not rotated:
+            break
+    for c in range(m):
+        s2 = 0.0
+        for k in range(n):
+            s2 += W[c, k] * W[c, k]
+        sigma[c] = math.sqrt(s2)
 
 
 @kernel

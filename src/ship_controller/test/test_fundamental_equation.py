@@ -75,3 +75,28 @@ def test_conflicting_constraints_give_the_least_squares_compromise():
     p_dot = (force.M_inv @ (Q + Qc))[3]
     assert p_dot == pytest.approx(1.5, rel=1e-9)  # the mean: least squares
     np.testing.assert_allclose(force.residual(A, b, Q, Qc), [0.5, -0.5], atol=1e-9)
+
+
+@pytest.mark.parametrize("m", [1, 2, 3, 4, 6, 8])
+def test_row_jacobi_svd_is_an_svd_with_numpys_singular_values(m):
+    """W = U diag(sigma) V^T, U orthogonal, the rows of the result orthogonal, sigma numpy's."""
+    from ship_controller.fundamental_equation import _row_jacobi_svd
+
+    rng = np.random.default_rng(m)
+    for trial in range(200):
+        W = rng.normal(size=(m, 6)) * 10.0 ** rng.uniform(-3, 3, size=(m, 1))
+        if m >= 2 and trial % 4 == 0:
+            W[1] = 1.5 * W[0] + 1e-9 * rng.normal(size=6)  # near dependent
+        rows, U, sigma = W.copy(), np.empty((m, m)), np.empty(m)
+        _row_jacobi_svd(rows, U, sigma)
+        np.testing.assert_allclose(U @ rows, W, rtol=0, atol=1e-13 * np.abs(W).max())
+        np.testing.assert_allclose(U.T @ U, np.eye(m), atol=1e-13)
+        gram = rows @ rows.T
+        off = gram - np.diag(np.diag(gram))
+        assert np.abs(off).max() <= 1e-13 * sigma.max() ** 2
+        np.testing.assert_allclose(
+            np.sort(sigma)[::-1][: min(m, 6)],
+            np.linalg.svd(W, compute_uv=False),
+            rtol=1e-12,
+            atol=1e-14 * sigma.max(),
+        )
