@@ -32,6 +32,7 @@ from rclpy.signals import SignalHandlerOptions
 from ship_plant.interface import (
     SHUTDOWN,
     SPIN_POLL_S,
+    Teardown,
     drain,
     exit_now,
     install_stop_signals,
@@ -95,13 +96,23 @@ def main(argv: list[str] | None = None) -> int:
         say(f"ready: {', '.join(nodes)} on one {type(executor).__name__}")
         codes = _run(nodes, executor)
     finally:
-        _stop(nodes, codes)
-        executor.shutdown(timeout_sec=1.0)
-        for name in reversed(list(nodes)):
-            nodes[name].destroy_node()  # the recorder first: it prints what it wrote
-        rclpy.try_shutdown()
+        _stop(nodes, codes)  # everything sent is acknowledged, the bag closed
         for name in nodes:
             say(f"exit {name} {codes.get(name, 0)}")
+        # the rest releases only what the process's exit releases: under the nodes' watchdog
+        teardown, code = Teardown("container"), _exit_code(codes)
+        with teardown.step("executor.shutdown", 1.0, code):
+            executor.shutdown(timeout_sec=1.0)
+        with teardown.step("destroy_node", 0.0, code):
+            for name in reversed(list(nodes)):
+                nodes[name].destroy_node()  # the recorder first: it prints what it wrote
+        with teardown.step("rclpy.try_shutdown", 0.0, code):
+            rclpy.try_shutdown()
+    return _exit_code(codes)
+
+
+def _exit_code(codes: dict[str, int]) -> int:
+    """The container's: the plant's, else the first failed node's, else 0."""
     plant = codes.get("plant", 0)
     failed = [code for name, code in codes.items() if code and name != "plant"]
     return plant or (failed[0] if failed else 0)

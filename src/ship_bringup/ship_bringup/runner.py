@@ -133,10 +133,16 @@ def run(
     # the runner's own participant (progress, /clock) discovers as fast as the nodes
     if PROFILE_ENV not in os.environ and (profile := fastdds_profile()) is not None:
         os.environ[PROFILE_ENV] = profile
-    with _StopSignals() as stop, _domain_lock(domain_id) as lock, _fork_server(lock.domain_id) as server:
+    composed = _composed(scenario, programs, compose) if compose else []
+    # packaged node processes: the container (if any) and every other node not a program of yours
+    packaged = bool(composed) + len(set(scenario.nodes) - set(composed) - set(programs))
+    with (
+        _StopSignals() as stop,
+        _domain_lock(domain_id) as lock,
+        _fork_server(lock.domain_id, packaged) as server,
+    ):
         result = RunResult(out_dir=out_dir, domain_id=lock.domain_id, duration=_duration(scenario, duration))
         processes: dict[str, NodeProcess] = {}
-        composed = _composed(scenario, programs, compose) if compose else []
         # raises ScenarioError before any node starts (the composed nodes: the container checks them)
         if composed:
             check_finite(scenario)
@@ -394,12 +400,14 @@ class _StopSignals:
 
 
 @contextlib.contextmanager
-def _fork_server(domain_id: int):
-    """The run's fork server (ship_bringup.forkserver), preloading while the scenario is checked;
-    None with SHIP_SIM_FORKSERVER=0.  Closed when the run's nodes are started, or at the end."""
+def _fork_server(domain_id: int, processes: int):
+    """The run's fork server (ship_bringup.forkserver), preloading while the scenario is checked,
+    for a run of at least two packaged node processes (for one it only adds a hand-over:
+    `--compose all` measured 1.62 -> 1.82 s to the first /clock); None with
+    SHIP_SIM_FORKSERVER=0.  Closed when the run's nodes are started, or at the end."""
     from .forkserver import ForkServer, fork_server_wanted
 
-    if not fork_server_wanted():
+    if processes < 2 or not fork_server_wanted():
         yield None
         return
     server = ForkServer(domain_id)
