@@ -149,12 +149,14 @@ def run(
         validate(scenario, overrides, lock.domain_id, skip=tuple(programs) + tuple(composed))
         out_existed = out_dir.exists()
         create_out_dir(out_dir)
-        monitor = ProgressMonitor(lock.domain_id, result.duration, show=progress)
+        # The /clock listener costs the runner 0.25 s (rclpy, a participant): built while the fork
+        # server preloads, or else once the node processes are started, not before them.
+        monitor = ProgressMonitor(lock.domain_id, result.duration, show=progress) if server else None
         ended_by_themselves: set[str] = set()
         try:
             if composed:
                 processes[CONTAINER] = _start_container(
-                    scenario, composed, overrides, lock.domain_id, out_dir, out_existed, monitor, server
+                    scenario, composed, overrides, lock.domain_id, out_dir, out_existed, server
                 )
             for name in sorted(scenario.nodes, key=START_ORDER.index):
                 if stop.received:
@@ -172,6 +174,8 @@ def run(
                 )
             if server is not None:
                 server.close()  # every node forked: nothing more to start
+            if monitor is None:
+                monitor = ProgressMonitor(lock.domain_id, result.duration, show=progress)
             if on_started is not None and not stop.received:  # a hook for tests: the processes, the domain
                 on_started(processes, lock.domain_id)
             if not stop.received:
@@ -181,10 +185,11 @@ def run(
         finally:
             result.interrupted = stop.received  # a signal from here on does not change the course
             ended_by_themselves = {name for name, p in processes.items() if p.poll() is not None}
-            with contextlib.suppress(Exception):
-                monitor.poll(0.05)  # the last /clock of a plant that just exited
-            result.sim_time = monitor.sim_time
-            result.real_time_factor = monitor.close()
+            if monitor is not None:
+                with contextlib.suppress(Exception):
+                    monitor.poll(0.05)  # the last /clock of a plant that just exited
+                result.sim_time = monitor.sim_time
+                result.real_time_factor = monitor.close()
             # The plant first, then its clients together; the recorder last: it takes its queue
             # before closing.  A process is stopped with the group of the first node it runs.
             for group in STOP_GROUPS:
@@ -242,7 +247,6 @@ def _start_container(
     domain_id: int,
     out_dir: Path,
     out_existed: bool,
-    monitor: ProgressMonitor,
     server=None,
 ) -> NodeProcess:
     """Start the container and wait until it built its nodes; a bad parameter raises ScenarioError
