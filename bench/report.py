@@ -252,6 +252,13 @@ def analysis_rows(bag: Path) -> list[tuple[str, str]]:
 
 
 def main() -> None:
+    from ship_bringup.processes import PROFILE_ENV, fastdds_profile
+
+    # Fast DDS reads its profile at a process's first participant: set before any (the ping-pong's
+    # probe), so this process's listeners discover the runs as their nodes do.  Without it the
+    # lifecycle probe once heard no /clock of a 2 s run (Fast DDS's default 3 s announcements).
+    if PROFILE_ENV not in os.environ and (profile := fastdds_profile()) is not None:
+        os.environ[PROFILE_ENV] = profile
     rows: list[tuple[str, str]] = []
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
