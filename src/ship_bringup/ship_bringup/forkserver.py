@@ -2,7 +2,7 @@
 
 A node process spends about 0.7 s of CPU before it builds its node: Python, numpy, numba
 (0.37 s alone), rclpy, scipy.linalg (numba's BLAS check), the kernels loaded from their
-cache.  Four of them on two cores put the first /clock 2.3 s after `ship-sim run`.  The
+cache.  Four of them on two cores put the first /clock 2.5 s after `ship-sim run`.  The
 fork server pays the imports once, while the runner checks the scenario, and then forks
 each node process from itself: the child starts with every module imported, loads its own
 kernels from their cache and builds its node (README, "The graph's speed").
@@ -40,7 +40,7 @@ PRELOADED = (*NODE_MODULES.values(), CONTAINER_MODULE)
 PR_SET_CHILD_SUBREAPER = 36  # Linux prctl(2)
 PR_SET_NAME = 15
 READY = "ready"
-READY_TIMEOUT_S = 120.0  # a first run compiles the kernels (about 10 s here, more under load)
+READY_TIMEOUT_S = 120.0  # the preload: imports only, about 1 s here; generous for a loaded machine
 SPAWN_TIMEOUT_S = 10.0
 REPARENT_TIMEOUT_S = 5.0
 
