@@ -243,6 +243,24 @@ def test_reused_out_is_refused_and_the_earlier_run_untouched(earlier_run):
     assert snapshot(out) == before
 
 
+def test_two_runs_started_at_once_with_the_same_out_one_runs_the_other_is_refused(tmp_path):
+    out = tmp_path / "same"
+    cmd = [*CLI, "run", SCENARIO, "--duration", "2", "--no-analyze", "--out", str(out)]
+    runs = [
+        subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)
+    ]
+    outputs = [run.communicate(timeout=180) for run in runs]
+    codes = [run.returncode for run in runs]
+    assert sorted(codes) == [0, 2], (codes, outputs)
+    refused = outputs[codes.index(2)][1]
+    # refused either by the claim (both passed the emptiness check) or by the check itself
+    assert f"--out {out}: " in refused, refused
+    assert "another run started writing it" in refused or "exists and is not empty" in refused, refused
+    with Reader(out / "bag") as reader:  # the run that ran kept its bag whole
+        odometry = [c for c in reader.connections if c.topic == "/ship/odom"]
+        assert sum(c.msgcount for c in odometry) == 201
+
+
 @pytest.mark.parametrize(
     "make,message",
     [

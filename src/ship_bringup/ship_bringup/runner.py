@@ -537,8 +537,16 @@ def check_out_dir(out_dir: Path) -> None:
 
 
 def create_out_dir(out_dir: Path) -> None:
+    """Create out_dir and claim it: its logs/ folder is made by exactly one run (mkdir is atomic),
+    so two runs started at once with the same --out cannot both pass check_out_dir and write."""
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
+        (out_dir / "logs").mkdir()
+    except FileExistsError:
+        raise RunError(
+            f"--out {out_dir}: another run started writing it (its logs/ appeared after the check); "
+            "choose a new folder"
+        ) from None
     except OSError as exc:
         raise RunError(f"--out {out_dir}: cannot create it: {exc.strerror}") from None
 
