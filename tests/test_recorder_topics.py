@@ -286,3 +286,36 @@ def test_a_player_with_the_recorded_qos_drives_a_controller(ros_context, start_n
         assert t in answered
     first = min(heard)
     assert heard[first] == answered[first]  # step 0: no history in the controller's estimator yet
+
+
+def test_a_client_without_analysis_topics_delays_the_recording_by_optional_topics_wait(
+    ros_context, start_node, tmp_path
+):
+    """A stranger's controller publishes only control/wrench: the recorder subscribes odometry
+    (which starts the plant) once that is matched plus optional_topics_wait, not after
+    startup_timeout; control/analysis is not in the bag."""
+    stand_in = StandIn(ros_context)
+    controller = stand_in.node("controller")
+    wrench = controller.create_publisher(WrenchStamped, "control/wrench", 10)  # default QoS
+    bag = tmp_path / "bag"
+    params = {"output_dir": str(bag), "clients": ["controller"], "startup_timeout": 120.0}
+    recorder = start_node("recorder", params | {"optional_topics_wait": 0.5})
+    try:
+        started = time.monotonic()
+        # within 60 s, half of startup_timeout: the analysis topic was not awaited
+        assert stand_in.spin_until(lambda: stand_in.odom.get_subscription_count() > 0, 60.0), (
+            recorder.last_lines()
+        )
+        waited = time.monotonic() - started
+        for k in range(20):
+            stand_in.step(k)
+            wrench.publish(make_wrench([float(k), 0, 0, 0, 0, 0], ns_to_stamp(k * DT)))
+        stand_in.spin_for(1.0)
+        assert recorder.stop() == 0
+    finally:
+        stand_in.close()
+    assert "no publisher after" in recorder.log_path.read_text()  # named, as recorded anyway
+    recorded = read_bag(bag)
+    assert len(recorded["/ship/control/wrench"]) == 20
+    assert "/ship/control/analysis" not in recorded
+    print(f"odometry subscribed {waited:.2f} s after the recorder started")

@@ -187,7 +187,15 @@ class RecorderNode(Node):
             "clients", ["controller", "disturbance"], "nodes besides the plant whose topics are recorded"
         )
         self.startup_timeout = d(
-            "startup_timeout", 30.0, "wall s to wait for the clients' publishers", 0.0, 3600.0
+            "startup_timeout", 30.0, "wall s to wait for each client's input topic's publisher", 0.0, 3600.0
+        )
+        self.optional_topics_wait = d(
+            "optional_topics_wait",
+            0.5,
+            "wall s to wait, once every client's input topic has a publisher, for its other topics "
+            "(analysis), which a client of yours may not publish",
+            0.0,
+            3600.0,
         )
         chunk_bytes = d("chunk_bytes", 1 << 20, "mcap: close a chunk at this size (bytes)", 4096, 1 << 30)
         chunk_span = d(
@@ -238,6 +246,9 @@ class RecorderNode(Node):
                 published_by[node] |= topics  # reversed below: the plant's odom stays last
         self.topic_types = {t: m for topics in published_by.values() for t, m in topics.items()}
         self.client_topics = [t for c in clients for t in published_by[c]]
+        # the first topic of each client is its input to the plant (its wrench): the plant waits for it
+        self.input_topics = [next(iter(published_by[c])) for c in clients]
+        self.inputs_matched_at: float | None = None
         self.plant_topics = list(reversed(list(published_by["plant"])))  # odom last: it starts the plant
         self.plant_subscribed = False
         self.started = self._last_check = time.monotonic()
@@ -299,17 +310,18 @@ class RecorderNode(Node):
                 self._last_check = time.monotonic()
                 self._check_publishers()
             return
-        waited = time.monotonic() - self.started
+        now = time.monotonic()
+        waited = now - self.started
         late = waited >= self.startup_timeout
         for topic in self.client_topics:
             self.record(topic, self.topic_types[topic], wait=not late)
-        unmatched = [
-            self.resolve_topic_name(t)
-            for t in self.client_topics
-            if (e := self.topics.get(self.resolve_topic_name(t))) is None
-            or e.subscription.get_publisher_count() == 0
-        ]
-        if unmatched and not late:
+        unmatched = [self.resolve_topic_name(t) for t in self.client_topics if not self._matched(t)]
+        if self.inputs_matched_at is None and all(self._matched(t) for t in self.input_topics):
+            self.inputs_matched_at = now
+        optional_over = (
+            self.inputs_matched_at is not None and now - self.inputs_matched_at >= self.optional_topics_wait
+        )
+        if unmatched and not late and not optional_over:
             return
         for topic in self.plant_topics:  # in order, each once it has a publisher
             if not self.record(topic, self.topic_types[topic], wait=not late):
@@ -321,6 +333,15 @@ class RecorderNode(Node):
         self.timer.cancel()
         self.timer = self.create_timer(0.1, self._advance)  # the wall-time bound of the open chunk
         self.get_logger().info(f"recording {len(self.topics)} topics into {self.path}")
+
+    def _matched(self, topic: str) -> bool:
+        """topic (relative) subscribed, with a publisher matched."""
+        entry = self.topics.get(self.resolve_topic_name(topic))
+        return (
+            entry is not None
+            and entry.subscription is not None
+            and entry.subscription.get_publisher_count() > 0
+        )
 
     def take_leftovers(self) -> int:
         """Take what is still queued in every subscription, as the executor would have.

@@ -66,9 +66,6 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 # bag before it exits; SIGKILL would leave the bag unfinished.
 STOP_TIMEOUTS = {"recorder": (30.0, 10.0)}
 PLANT_INTERRUPTED = 5  # interface.PLANT_EXIT_REASONS: the plant stopped by a signal (by the runner here)
-# With a program of the user's as a node (--node), the recorder waits this long (unless the
-# scenario says) for the standard topics of that node, which it may not publish.
-EXTERNAL_RECORDER_WAIT = 5.0
 
 
 def run(
@@ -124,8 +121,6 @@ def run(
                 overrides["recorder"]["actuator_file"] = str(scenario.parameters["plant"]["actuator_file"])
     # The plant waits for the recorder (it hears odom, answers nothing) as for its clients.
     overrides["plant"]["observers"] = int("recorder" in scenario.nodes)
-    if programs and "recorder" in scenario.nodes and "startup_timeout" not in scenario.parameters["recorder"]:
-        overrides["recorder"]["startup_timeout"] = EXTERNAL_RECORDER_WAIT
     for node, values in (extra_overrides or {}).items():
         overrides[node].update(values)
 
