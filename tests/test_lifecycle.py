@@ -295,6 +295,7 @@ def test_two_runs_started_at_once_with_the_same_out_one_runs_the_other_is_refuse
         ),
         (lambda tmp: ["run", SCENARIO, "--node", f"controller={tmp / 'none.py'}"], "cannot read it"),
         (lambda tmp: ["run", SCENARIO, "--node", "controller=-m no_such_module"], "no module no_such_module"),
+        (lambda tmp: ["run", SCENARIO, "--compose", ""], "--compose '': name the nodes"),
     ],
     ids=[
         "non-utf8",
@@ -307,6 +308,7 @@ def test_two_runs_started_at_once_with_the_same_out_one_runs_the_other_is_refuse
         "node-unknown",
         "node-missing-file",
         "node-missing-module",
+        "compose-empty",
     ],
 )
 def test_bad_run_input_is_one_line_before_anything_starts(tmp_path, earlier_run, make, message):

@@ -28,6 +28,17 @@ from .scenario import ScenarioError, load_scenario, packaged_scenarios
 
 
 def main(argv: list[str] | None = None) -> int:
+    """ship-sim's entry point; Ctrl-C outside a run's own handling (imports, analysis) is one line."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        print(
+            "ship-sim: interrupted (SIGINT) outside a run's nodes: a bag, if any, is closed", file=sys.stderr
+        )
+        return 130
+
+
+def _main(argv: list[str] | None) -> int:
     parser = argparse.ArgumentParser(prog="ship-sim", description="ship SIL simulation over ROS 2")
     sub = parser.add_subparsers(dest="command", required=True)
     run_p = sub.add_parser("run", help="run a scenario (a file, or a packaged scenario's name)")
@@ -193,7 +204,12 @@ def _compose_option(value: str | None) -> bool | str | tuple[str, ...]:
         return True
     if value == "all":
         return "all"
-    return tuple(n.strip() for n in value.split(",") if n.strip())
+    names = tuple(n.strip() for n in value.split(",") if n.strip())
+    if not names:
+        from .runner import RunError
+
+        raise RunError(f"--compose {value!r}: name the nodes (plant,controller,...), or 'all', or nothing")
+    return names
 
 
 def _recover(bag: Path, keep_original: bool) -> int:
