@@ -48,3 +48,21 @@ def start_node(domain_id, tmp_path):
     yield start
     for process in started:
         process.stop(sigint_timeout=5.0)
+
+
+RERUN_REPORT_LINES = 60  # of each failure that was run again
+
+
+def pytest_terminal_summary(terminalreporter) -> None:
+    """The failure of every test that was run again (pytest-rerunfailures, `make test`), its last
+    lines: the summary (-rR) only names them, and a failure that passed on its rerun is otherwise
+    lost with the run."""
+    reports = terminalreporter.stats.get("rerun", [])
+    if not reports:
+        return
+    terminalreporter.section("failures that were run again")
+    for report in reports:
+        text = getattr(report, "longreprtext", "") or str(report.longrepr or "")
+        terminalreporter.write_line(f"--- {report.nodeid} ({report.when})")
+        for line in text.splitlines()[-RERUN_REPORT_LINES:]:
+            terminalreporter.write_line(line)
