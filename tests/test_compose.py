@@ -19,6 +19,7 @@ from ship_plant.interface import ALL_READER_QOS, WRITER_QOS, drain, make_wrench,
 
 SCENARIO = load_scenario("paper_uncertain_compensated")
 NODES = ("plant", "controller", "disturbance", "recorder")
+RUNNER_LISTENER = "ship_sim_progress"  # runner.ProgressMonitor's node
 
 
 def _graph_probe(seen: dict):
@@ -42,7 +43,9 @@ def _graph_probe(seen: dict):
 
             def settled():  # every node listed, and the listing the same twice 0.2 s apart
                 first = snapshot()
-                if not {(n, "/ship") for n in NODES} <= set(first["nodes"]):
+                # the runner's /clock listener too: older than the nodes, it may be past Fast DDS's
+                # initial announcements (0.5 s apart then) and heard last (a CI run under load)
+                if not {(n, "/ship") for n in NODES} | {(RUNNER_LISTENER, "/")} <= set(first["nodes"]):
                     return False
                 spin_until(executor, lambda: False, 0.2)
                 if snapshot() != first:
