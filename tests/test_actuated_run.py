@@ -7,6 +7,8 @@ fins, the controller solving the fundamental equation for actuator forces.
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from ship_bringup.actuator_analysis import actuator_file_of, bag_actuator_metrics
@@ -115,3 +117,8 @@ def test_a_strangers_vrx_style_controller_sails_the_actuated_plant_and_is_analys
     port = a["channels"]["port.thrust"]
     assert 0.0 < port["delivered_max"] <= 8000.0 and port["command_minus_delivered_rms"] is None
     assert a["residual"] == {}
+    # the recorder awaited the driver's commands (its inputs), not the control/wrench it never
+    # publishes: recording began well before the recorder's startup_timeout (30 s)
+    log = (out / "logs" / "recorder.log").read_text()
+    waited = [float(w) for w in re.findall(r"no publisher after ([0-9.]+) s", log)]
+    assert waited and max(waited) < 15.0, log[-2000:]

@@ -45,7 +45,7 @@ from ship_plant.interface import DEFAULT_NAMESPACE, SHUTDOWN, SPIN_POLL_S, decla
 
 from .bag_recovery import BagError, ChunkedMcapBag
 from .frames import BagFrames
-from .topics import PLANT_ONLY, PUBLISHED_BY, actuator_topics
+from .topics import COMMAND_TYPE, INPUT_TOPICS, PLANT_ONLY, PUBLISHED_BY, actuator_topics
 
 STORAGES = ("mcap", "sqlite3")
 NS_PER_S = 1_000_000_000
@@ -241,13 +241,15 @@ class RecorderNode(Node):
         self._last_log: dict[tuple[str, str], float] = {}
         self.latest_stamp_ns = 0
         published_by = {node: dict(topics) for node, topics in PUBLISHED_BY.items()}
+        inputs = {client: [topic] for client, topic in INPUT_TOPICS.items()}
         if actuated:
             for node, topics in actuator_topics(actuator_file).items():
                 published_by[node] |= topics  # reversed below: the plant's odom stays last
+            inputs["controller"] = [t for t, m in published_by["controller"].items() if m == COMMAND_TYPE]
         self.topic_types = {t: m for topics in published_by.values() for t, m in topics.items()}
         self.client_topics = [t for c in clients for t in published_by[c]]
-        # the first topic of each client is its input to the plant (its wrench): the plant waits for it
-        self.input_topics = [next(iter(published_by[c])) for c in clients]
+        # what the plant waits for from each client: awaited up to startup_timeout, the rest less
+        self.input_topics = [t for c in clients for t in inputs[c]]
         self.inputs_matched_at: float | None = None
         self.plant_topics = list(reversed(list(published_by["plant"])))  # odom last: it starts the plant
         self.plant_subscribed = False
@@ -315,7 +317,7 @@ class RecorderNode(Node):
         late = waited >= self.startup_timeout
         for topic in self.client_topics:
             self.record(topic, self.topic_types[topic], wait=not late)
-        unmatched = [self.resolve_topic_name(t) for t in self.client_topics if not self._matched(t)]
+        unmatched = [t for t in self.client_topics if not self._matched(t)]
         if self.inputs_matched_at is None and all(self._matched(t) for t in self.input_topics):
             self.inputs_matched_at = now
         optional_over = (
@@ -323,11 +325,13 @@ class RecorderNode(Node):
         )
         if unmatched and not late and not optional_over:
             return
+        for topic in unmatched:  # the default request: a publisher that comes later is still recorded
+            self.record(topic, self.topic_types[topic], wait=False)
         for topic in self.plant_topics:  # in order, each once it has a publisher
             if not self.record(topic, self.topic_types[topic], wait=not late):
                 return
         if unmatched:
-            topics = ", ".join(unmatched)
+            topics = ", ".join(self.resolve_topic_name(t) for t in unmatched)
             self.get_logger().warning(f"no publisher after {waited:.1f} s on {topics}: recording anyway")
         self.plant_subscribed = True
         self.timer.cancel()

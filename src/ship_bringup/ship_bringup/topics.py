@@ -22,6 +22,9 @@ PUBLISHED_BY = {
         "disturbance/analysis": "std_msgs/msg/Float64MultiArray",
     },
 }
+# Each client's input to the plant (what the plant waits for every step); with real actuators
+# the controller's are its command topics instead (actuator_topics).
+INPUT_TOPICS = {"controller": "control/wrench", "disturbance": "disturbance/wrench"}
 # The topics of a run with real actuators (plant control_input 'actuators'), by publisher,
 # besides each actuator channel's std_msgs/Float64 command (controller, actuator_topics).
 ACTUATED_PUBLISHED_BY = {
