@@ -51,7 +51,7 @@ class ForkServerError(RuntimeError):
 
 class ForkedProcess:
     """A node process forked by the server and reparented to this process: Popen's poll, wait,
-    send_signal, terminate, kill, pid and returncode."""
+    send_signal, kill, pid and returncode (what NodeProcess and the tests call)."""
 
     def __init__(self, pid: int, args: list[str]) -> None:
         self.pid = pid
@@ -83,9 +83,6 @@ class ForkedProcess:
     def send_signal(self, sig: int) -> None:
         if self.poll() is None:
             os.kill(self.pid, sig)
-
-    def terminate(self) -> None:
-        self.send_signal(signal.SIGTERM)
 
     def kill(self) -> None:
         self.send_signal(signal.SIGKILL)
