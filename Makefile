@@ -17,9 +17,12 @@ $(STAMP): requirements.txt $(wildcard src/*/setup.py)
 	$(PY) scripts/compile_kernels.py
 	touch $@
 
-# The main job: the paper's compensated scenario end to end (bag, figures, summary) in runs/.
+# The main job: the uncertain ship sailing the parabola through the paper's river, Q^u on,
+# end to end (bag, figures, summary) in runs/; then where the paper's exact runs are.
 run: $(STAMP)
-	$(VENV)/bin/ship-sim run paper_uncertain_compensated
+	$(VENV)/bin/ship-sim run paper_path_sailing_compensated
+	@echo "make run: the paper's own runs: $(VENV)/bin/ship-sim run paper_uncertain_compensated" \
+	  "(Figs. 10-14; paper_nominal: Figs. 5-8; paper_uncertain_uncompensated: Fig. 9); ship-sim list shows every scenario"
 
 # Every test.  pytest's exit code 5 means no test was collected: that is a failure here.
 # DDS tests run in parallel (pytest-xdist): each test takes its own ROS_DOMAIN_ID
@@ -33,9 +36,11 @@ test: $(STAMP)
 	@$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile --reruns $(TEST_RERUNS) -rR; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests" >&2; fi; exit $$rc
 
+# ruff, then the packages' layers (import-linter's contracts in pyproject.toml: docs/architecture.md).
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/lint-imports
 
 format: $(STAMP)
 	$(VENV)/bin/ruff format .

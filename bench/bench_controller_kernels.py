@@ -4,9 +4,9 @@
     .venv/bin/python bench/bench_controller_kernels.py --first-call [numpy]   # (internal) start-up
 
 Each figure is the median of REPEATS timings of a loop of calls, numpy
-(bench/baseline_controller_numpy.py, the old code, one ship a call, on today's compiled plant
-model) and compiled side by side, interleaved: the machine is shared.  Compiled: through the
-one-ship wrapper the node calls (N = 1), and the batch kernel at N = 1,000 ships per call,
+(bench/from_history.py: the old code, one ship a call, on today's compiled plant model)
+and compiled side by side, interleaved: the machine is shared.  Compiled: through the one-ship
+wrapper the node calls (N = 1), and the batch kernel at N = 1,000 ships per call,
 given per ship.  Ratio = numpy / compiled.  Then the start-up: in fresh processes, import,
 build a controller (sympy parses, derives and the kernels compile, or everything loads) and
 step once, with empty caches (NUMBA_CACHE_DIR and SHIP_KERNEL_DIR temporary folders:
@@ -28,6 +28,7 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
+from from_history import baseline  # noqa: E402
 
 REPEATS = 7
 N_BATCH = 1000
@@ -130,7 +131,7 @@ def set_rows(old, nominal, one, many, label, constraints) -> list[tuple[str, flo
 
 def rows() -> list[tuple[str, float, float, float]]:
     """[(what, numpy µs, compiled µs at N = 1, compiled µs per ship at N = 1,000)]."""
-    import baseline_controller_numpy as old
+    old = baseline("baseline_controller_numpy")
 
     from ship_controller.uncertainty_control import UncertaintyCompensator
     from ship_plant.dynamics import ShipModel
@@ -167,7 +168,7 @@ def first_call(numpy: bool) -> None:
     """Import, build the paper's controller and step once; print the seconds (run in a fresh process)."""
     start = time.perf_counter()
     if numpy:
-        import baseline_controller_numpy as mod
+        mod = baseline("baseline_controller_numpy")
 
         CompiledConstraints, Controller = mod.CompiledConstraints, mod.ConstrainedMotionController
         Compensator = mod.UncertaintyCompensator
@@ -232,7 +233,7 @@ def main() -> None:
         first_call("numpy" in sys.argv)
         return
     table = rows()
-    print(f"medians of {REPEATS}; numpy = bench/baseline_controller_numpy.py, one ship a call")
+    print(f"medians of {REPEATS}; numpy = bench/from_history.py, one ship a call")
     print(f"| step | numpy µs | compiled µs, N = 1 | ratio | compiled µs per ship, N = {N_BATCH:,} | ratio |")
     print("| --- | ---: | ---: | ---: | ---: | ---: |")
     for name, numpy_us, one_us, batch_us in table:

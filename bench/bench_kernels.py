@@ -4,8 +4,9 @@
     .venv/bin/python bench/bench_kernels.py --first-call   # (internal) import + first call of each
     .venv/bin/python bench/bench_kernels.py --first-call-numpy   # (internal) the same, numpy baseline
 
-Each figure is the median of REPEATS timings of a loop of calls, numpy (bench/baseline_numpy.py,
-the old code, one ship a call) and compiled side by side, interleaved: the machine is shared.
+Each figure is the median of REPEATS timings of a loop of calls, numpy
+(bench/from_history.py: the old code, one ship a call) and compiled side by side,
+interleaved: the machine is shared.
 Compiled: through the one-ship wrapper the nodes call (N = 1), and the batch kernel at
 N = 1,000 ships per call, given per ship.  Ratio = numpy / compiled.  Then the start-up:
 import and first call of every kernel in fresh processes, with an empty numba cache
@@ -27,6 +28,7 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
+from from_history import baseline  # noqa: E402
 
 REPEATS = 7
 N_BATCH = 1000
@@ -55,7 +57,7 @@ def median_us(candidates: dict[str, tuple], repeats: int = REPEATS) -> dict[str,
 
 def kernel_rows() -> list[tuple[str, float, float, float]]:
     """[(kernel, numpy µs, compiled µs at N = 1, compiled µs per ship at N = 1,000)]."""
-    import baseline_numpy as old
+    old = baseline("baseline_numpy")
 
     from ship_disturbance.morison import HullStrips, batch_morison_load, morison_load
     from ship_disturbance.waves import WaveField
@@ -177,7 +179,7 @@ def first_call() -> None:
 def first_call_numpy() -> None:
     """first_call for the numpy baseline (the old modules, which imported scipy at the top)."""
     start = time.perf_counter()
-    import baseline_numpy as old
+    old = baseline("baseline_numpy")
 
     from ship_plant.vessel import load_vessel
 
@@ -246,7 +248,7 @@ def main() -> None:
         first_call_numpy()
         return
     rows = kernel_rows()
-    print(f"medians of {REPEATS}; numpy = bench/baseline_numpy.py, one ship a call")
+    print(f"medians of {REPEATS}; numpy = the numpy baseline (bench/from_history.py), one ship a call")
     print(
         f"| kernel | numpy µs | compiled µs, N = 1 | ratio | compiled µs per ship, N = {N_BATCH:,} | ratio |"
     )

@@ -18,14 +18,14 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 
 from ship_bringup.processes import DomainLock, NodeProcess
-from ship_plant.interface import (
+from ship_graph.lifecycle import spin_until
+from ship_graph.topics import (
     ALL_READER_QOS,
     CONTROL_WRENCH_TOPIC,
     DISTURBANCE_WRENCH_TOPIC,
     LATEST_READER_QOS,
     ODOM_TOPIC,
     WRITER_QOS,
-    spin_until,
 )
 
 STEPS = 3000

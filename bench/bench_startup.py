@@ -23,7 +23,7 @@ NODES = {
     "plant": ("ship_plant.plant_node", "PlantNode"),
     "controller": ("ship_controller.controller_node", "ControllerNode"),
     "disturbance": ("ship_disturbance.disturbance_node", "DisturbanceNode"),
-    "recorder": ("ship_bringup.recorder_node", "RecorderNode"),
+    "recorder": ("ship_recorder.recorder_node", "RecorderNode"),
 }
 HEAVY = ("sympy", "scipy.optimize", "scipy.stats", "matplotlib", "pandas", "dask", "pyarrow", "contourpy")
 SCENARIO = "paper_uncertain_compensated"

@@ -5,9 +5,9 @@
 All measured in this one run, on this machine (which others may share: compare the ratios):
 - the DDS graph: `ship-sim run`'s runner.run of the scenario (start-up, lockstep, shut-down and
   the bag included), GRAPH_S simulated seconds;
-- the single in-process loop (sweep_engine.simulate: the nodes' objects, the plant's lockstep)
+- the single in-process loop (ship_sweep.engine.simulate: the nodes' objects, the plant's lockstep)
   of one ship, building the nodes excluded and included;
-- the batch (sweep_engine.simulate_batch) at N = 1, 10, 100, 1,000 ships per step;
+- the batch (ship_sweep.engine.simulate_batch) at N = 1, 10, 100, 1,000 ships per step;
 - the sweep end to end: run_sweep on an embedded LocalCluster of 2 processes (Dask's start,
   the per-sample node builds, Parquet, summary and figures included), one sample per task,
   and with --chunk 10 --batch; and a study-sized one, 200 samples of 60 s (the shipped
@@ -45,8 +45,8 @@ def sweep_text(base: str, samples: int, duration: float) -> str:
 
 
 def tasks(base: str, samples: int, duration: float, folder: Path) -> list[dict]:
-    from ship_bringup.sweep import design, load_sweep
-    from ship_bringup.sweep_run import tasks_of
+    from ship_sweep.design import design, load_sweep
+    from ship_sweep.execution import tasks_of
 
     path = folder / f"{base}-{samples}.yaml"
     path.write_text(sweep_text(base, samples, duration))
@@ -69,7 +69,7 @@ def graph(base: str, duration: float, folder: Path) -> dict:
 
 
 def single(base: str, duration: float, folder: Path) -> dict:
-    from ship_bringup.sweep_engine import build_task, simulate
+    from ship_sweep.engine import build_task, simulate
 
     task = tasks(base, 1, duration, folder)[0]
     simulate(build_task(task))  # warm: kernels loaded, sympy's constraints compiled once
@@ -86,7 +86,7 @@ def single(base: str, duration: float, folder: Path) -> dict:
 
 
 def batch(base: str, n: int, duration: float, folder: Path) -> dict:
-    from ship_bringup.sweep_engine import build_task, simulate_batch
+    from ship_sweep.engine import build_task, simulate_batch
 
     warm = tasks(base, 2, 0.1, folder)
     simulate_batch([build_task(t) for t in warm])  # kernels compiled or loaded before the clock starts
@@ -101,7 +101,7 @@ def sweep(
     base: str, samples: int, duration: float, folder: Path, chunk: int | None = 1, as_batch: bool = False
 ) -> dict:
     """run_sweep end to end; chunk None, as_batch True: the default of `ship-sim sweep`."""
-    from ship_bringup.sweep_run import run_sweep
+    from ship_sweep.execution import run_sweep
 
     path = folder / f"sweep-{base}-{samples}.yaml"
     path.write_text(sweep_text(base, samples, duration))

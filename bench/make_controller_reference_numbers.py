@@ -1,4 +1,4 @@
-"""Reference numbers of the old numpy controller (bench/baseline_controller_numpy.py), for the kernel tests.
+"""Reference numbers of the old numpy controller (bench/from_history.py), for the kernel tests.
 
     .venv/bin/python bench/make_controller_reference_numbers.py
 
@@ -19,8 +19,9 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
+from from_history import baseline  # noqa: E402
 
-import baseline_controller_numpy as old  # noqa: E402
+old = baseline("baseline_controller_numpy")  # noqa: E402
 
 from ship_controller.constraints import Constraint  # noqa: E402
 from ship_controller.path import PathSpec, path_constraints  # noqa: E402
@@ -220,7 +221,7 @@ def control_steps() -> list[dict]:
 
 def main() -> None:
     data = {
-        "made_by": "bench/make_controller_reference_numbers.py from bench/baseline_controller_numpy.py",
+        "made_by": "bench/make_controller_reference_numbers.py from baseline_controller_numpy",
         "constraint_sets": CONSTRAINT_SETS,
         "constraints": constraints(),
         "constraint_forces": constraint_forces(),

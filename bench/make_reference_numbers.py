@@ -1,4 +1,4 @@
-"""Reference numbers of the old numpy formulas (bench/baseline_numpy.py), for the kernel tests.
+"""Reference numbers of the old numpy formulas (bench/from_history.py), for the kernel tests.
 
     .venv/bin/python bench/make_reference_numbers.py
 
@@ -19,8 +19,9 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
+from from_history import baseline  # noqa: E402
 
-import baseline_numpy as old  # noqa: E402
+old = baseline("baseline_numpy")  # noqa: E402
 
 from ship_plant.vessel import load_vessel  # noqa: E402
 
@@ -138,7 +139,10 @@ def main() -> None:
     vessel = load_vessel()
     for package, data in (("ship_plant", plant(vessel)), ("ship_disturbance", disturbance(vessel))):
         path = ROOT / "src" / package / "test" / "reference_numbers.json"
-        data = {"made_by": "bench/make_reference_numbers.py from bench/baseline_numpy.py", **data}
+        data = {
+            "made_by": "bench/make_reference_numbers.py from baseline_numpy",
+            **data,
+        }
         path.write_text(json.dumps(data, indent=1) + "\n")
         print(f"wrote {path.relative_to(ROOT)}")
 

@@ -192,7 +192,8 @@ def recorder_rows(out: Path, messages: int = 10_000) -> list[tuple[str, str]]:
     from rosbags.highlevel import AnyReader
 
     from ship_bringup.processes import DomainLock, NodeProcess
-    from ship_plant.interface import CONTROL_WRENCH_TOPIC, WRITER_QOS, make_wrench, ns_to_stamp
+    from ship_graph.messages import make_wrench, ns_to_stamp
+    from ship_graph.topics import CONTROL_WRENCH_TOPIC, WRITER_QOS
 
     with DomainLock() as lock:
         params = out / "recorder.yaml"
@@ -233,7 +234,7 @@ def recorder_rows(out: Path, messages: int = 10_000) -> list[tuple[str, str]]:
 
 
 def analysis_rows(bag: Path) -> list[tuple[str, str]]:
-    from ship_bringup.analysis import metrics, plot_runs, read_bag
+    from ship_analysis.analysis import metrics, plot_runs, read_bag
 
     start = time.perf_counter()
     run = read_bag(bag)

@@ -37,7 +37,7 @@ case "$program" in
       run_name="${SHIP_RUN_NAME:-compose-$(date -u +%Y%m%d-%H%M%S)}"
       set -- "$@" --ros-args -p "output_dir:=$RUNS_DIR/$run_name/bag"
     fi
-    exec python3 -m ship_bringup.recorder_node "$@"
+    exec python3 -m ship_recorder.recorder_node "$@"
     ;;
   *) exec "$program" "$@" ;;
 esac

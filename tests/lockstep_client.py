@@ -20,15 +20,9 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from ship_plant.interface import (
-    CONTROL_WRENCH_TOPIC,
-    DISTURBANCE_WRENCH_TOPIC,
-    ODOM_TOPIC,
-    make_wrench,
-    spin_until,
-    stamp_to_ns,
-    state_from_odometry,
-)
+from ship_graph.lifecycle import spin_until
+from ship_graph.messages import make_wrench, stamp_to_ns, state_from_odometry
+from ship_graph.topics import CONTROL_WRENCH_TOPIC, DISTURBANCE_WRENCH_TOPIC, ODOM_TOPIC
 
 Answer = Callable[[Odometry], list[WrenchStamped] | None]
 

@@ -11,8 +11,8 @@ import re
 
 import pytest
 
-from ship_bringup.actuator_analysis import actuator_file_of, bag_actuator_metrics
-from ship_bringup.analysis import metrics, read_bag
+from ship_analysis.actuator_analysis import actuator_file_of, bag_actuator_metrics
+from ship_analysis.analysis import metrics, read_bag
 from ship_bringup.runner import run
 from ship_bringup.scenario import load_scenario
 from ship_plant.actuators import load_actuator_set
@@ -101,8 +101,8 @@ def test_a_strangers_vrx_style_controller_sails_the_actuated_plant_and_is_analys
     bag has what was delivered, and the analysis works without the project's control/actuation."""
     from pathlib import Path
 
-    from ship_bringup.actuator_analysis import add_actuator_analysis
-    from ship_bringup.analysis import write_metrics
+    from ship_analysis.actuator_analysis import add_actuator_analysis
+    from ship_analysis.analysis import write_metrics
 
     driver = str(Path(__file__).with_name("vrx_style_driver.py"))
     out = tmp_path / "stranger"

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ship_bringup.analysis import read_bag
+from ship_analysis.analysis import read_bag
 from ship_bringup.runner import run
 from ship_bringup.scenario import load_scenario
 

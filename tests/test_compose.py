@@ -15,7 +15,9 @@ from test_faults import _messages
 from ship_bringup.container import culprit
 from ship_bringup.runner import run
 from ship_bringup.scenario import ScenarioError, load_scenario
-from ship_plant.interface import ALL_READER_QOS, WRITER_QOS, drain, make_wrench, ns_to_stamp, spin_until
+from ship_graph.lifecycle import drain, spin_until
+from ship_graph.messages import make_wrench, ns_to_stamp
+from ship_graph.topics import ALL_READER_QOS, WRITER_QOS
 
 SCENARIO = load_scenario("paper_uncertain_compensated")
 NODES = ("plant", "controller", "disturbance", "recorder")

@@ -6,7 +6,7 @@ import numpy as np
 from lockstep_client import LockstepClient
 
 from ship_disturbance.loads import EnvironmentConditions, EnvironmentLoads
-from ship_plant.interface import stamp_to_ns, wrench_to_array
+from ship_graph.messages import stamp_to_ns, wrench_to_array
 from ship_plant.vessel import load_vessel
 
 ENVIRONMENT = {

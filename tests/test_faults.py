@@ -13,7 +13,7 @@ from rosbags.highlevel import AnyReader
 
 from ship_bringup.runner import run
 from ship_bringup.scenario import ScenarioError, load_scenario
-from ship_plant.interface import make_wrench
+from ship_graph.messages import make_wrench
 
 SCENARIO = load_scenario("paper_uncertain_compensated")
 

@@ -14,9 +14,9 @@ import pytest
 from mcap.reader import make_reader
 from rosbags.typesys import Stores, get_typestore
 
-from ship_bringup import frames
 from ship_bringup.runner import run
 from ship_bringup.scenario import load_scenario
+from ship_recorder import frames
 
 TS = get_typestore(Stores.ROS2_JAZZY)
 

@@ -151,7 +151,7 @@ def _signal_plant_at(sim_time: float, sig=signal.SIGTERM):
 def test_plant_stopped_early_fails_the_run_with_its_reason_and_time(tmp_path):
     result = run(load_scenario(SCENARIO), tmp_path / "run", duration=40.0, on_started=_signal_plant_at(3.0))
     assert not result.ok
-    assert result.exit_codes["plant"] == 5, result.failures  # interface.PLANT_EXIT_REASONS
+    assert result.exit_codes["plant"] == 5, result.failures  # ship_graph.lifecycle.PLANT_EXIT_REASONS
     why = result.failures["plant"]
     assert "interrupted" in why and "of 40 s" in why, why
     t = float(re.search(r"simulated t = ([0-9.]+) s", why).group(1))

@@ -10,7 +10,7 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from ship_plant.interface import wrench_to_array
+from ship_graph.messages import wrench_to_array
 
 
 @pytest.fixture

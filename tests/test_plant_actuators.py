@@ -19,8 +19,9 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
+from ship_graph.lifecycle import spin_until
+from ship_graph.messages import stamp_to_ns
 from ship_plant.actuators import load_actuator_set
-from ship_plant.interface import spin_until, stamp_to_ns
 
 DT = 0.05
 ACTUATORS = load_actuator_set()

@@ -20,7 +20,7 @@ from rosgraph_msgs.msg import Clock
 
 from ship_bringup.runner import run
 from ship_bringup.scenario import load_scenario
-from ship_plant.interface import make_wrench, stamp_to_ns
+from ship_graph.messages import make_wrench, stamp_to_ns
 
 ZERO = constant(np.zeros(6))
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from lockstep_client import LockstepClient, constant
 
-from ship_plant.interface import make_wrench
+from ship_graph.messages import make_wrench
 from ship_plant.vessel import load_vessel
 
 DT = 0.05

@@ -12,7 +12,7 @@ from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, Qo
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 
-from ship_bringup.bag_recovery import BagError, ChunkedMcapBag, recover_bag
+from ship_recorder.bag_recovery import BagError, ChunkedMcapBag, recover_bag
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 INFINITE = QosTime(9223372036, 854775807)

@@ -16,13 +16,15 @@ from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import Reader
 from rosgraph_msgs.msg import Clock
 
-from ship_bringup.bag_recovery import recover_bag
-from ship_bringup.frames import frame_topics
-from ship_bringup.recorder_node import EXIT_BAG_ERROR
 from ship_bringup.runner import run
 from ship_bringup.scenario import load_scenario
-from ship_bringup.topics import PUBLISHED_BY, resolve
-from ship_plant.interface import WRITER_QOS, ns_to_stamp, spin_until
+from ship_graph.lifecycle import spin_until
+from ship_graph.messages import ns_to_stamp
+from ship_graph.topics import WRITER_QOS
+from ship_recorder.bag_recovery import recover_bag
+from ship_recorder.frames import frame_topics
+from ship_recorder.recorder_node import EXIT_BAG_ERROR
+from ship_recorder.run_topics import PUBLISHED_BY, resolve
 
 NS = 1_000_000_000
 

@@ -20,8 +20,10 @@ from rosgraph_msgs.msg import Clock
 
 from ship_bringup.runner import run
 from ship_bringup.scenario import load_scenario
-from ship_bringup.topics import TOPIC_TYPES, resolve
-from ship_plant.interface import ALL_READER_QOS, WRITER_QOS, make_wrench, ns_to_stamp, spin_until
+from ship_graph.lifecycle import spin_until
+from ship_graph.messages import make_wrench, ns_to_stamp
+from ship_graph.topics import ALL_READER_QOS, WRITER_QOS
+from ship_recorder.run_topics import TOPIC_TYPES, resolve
 
 NS = 1_000_000_000
 DT = NS // 100

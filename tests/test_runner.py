@@ -14,10 +14,10 @@ import yaml
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import Reader
 
-from ship_bringup.analysis import metrics, read_bag
+from ship_analysis.analysis import metrics, read_bag
 from ship_bringup.runner import run
 from ship_bringup.scenario import load_scenario
-from ship_bringup.topics import TOPIC_TYPES, resolve
+from ship_recorder.run_topics import TOPIC_TYPES, resolve
 
 LOCKSTEP_TOPICS = {resolve(t): msgtype for t, msgtype in TOPIC_TYPES.items() if t != "/diagnostics"}
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ship_bringup.analysis import metrics, read_bag
+from ship_analysis.analysis import metrics, read_bag
 from ship_bringup.runner import run
 from ship_bringup.scenario import load_scenario
 

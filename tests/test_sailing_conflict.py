@@ -10,9 +10,9 @@ from nav_msgs.msg import Odometry
 from rclpy.parameter import Parameter
 
 from ship_controller.controller_node import ControllerNode
+from ship_graph.messages import NS_PER_S, fill_odometry, ns_to_stamp
 from ship_plant.dynamics import ShipModel, make_state
 from ship_plant.integration import rk4_step, state_to_eta
-from ship_plant.interface import NS_PER_S, fill_odometry, ns_to_stamp
 from ship_plant.vessel import load_vessel
 
 DT_NS = 10_000_000

@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ship_bringup.sweep import SweepError, design, load_sweep
-from ship_bringup.sweep_run import read_rows, run_sweep
+from ship_sweep.design import SweepError, design, load_sweep
+from ship_sweep.execution import read_rows, run_sweep
 
 VENV_BIN = Path(sys.executable).parent
 SAMPLES = 20
@@ -187,7 +187,7 @@ def test_resume_after_kill_9_finishes_with_the_same_rows(sweep_file, local_run, 
 
 
 def test_replay_of_a_sample_over_dds_matches_its_row(local_run):
-    from ship_bringup.sweep_run import replay
+    from ship_sweep.execution import replay
 
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     report = replay(local_run, 7)
@@ -199,9 +199,9 @@ def test_replay_of_a_sample_over_dds_matches_its_row(local_run):
 
 
 def test_the_sample_loop_is_closed_loop_simulate_with_the_disturbance_nodes_loads(tmp_path, sweep_file):
-    from ship_bringup.sweep_engine import build, simulate
-    from ship_bringup.sweep_run import tasks_of
     from ship_controller import closed_loop
+    from ship_sweep.engine import build, simulate
+    from ship_sweep.execution import tasks_of
 
     sweep = load_sweep(sweep_file)
     sample = design(sweep)[5]
@@ -224,8 +224,8 @@ def test_the_sample_loop_is_closed_loop_simulate_with_the_disturbance_nodes_load
 
 
 def test_a_diverging_sample_is_frozen_and_reported_and_poisons_no_other(tmp_path):
-    from ship_bringup.sweep_engine import run_chunk
-    from ship_bringup.sweep_run import tasks_of
+    from ship_sweep.engine import run_chunk
+    from ship_sweep.execution import tasks_of
 
     path = tmp_path / "limits.yaml"
     path.write_text(
@@ -288,8 +288,8 @@ def test_the_cli_refuses_a_bad_sweep_before_writing_anything(tmp_path):
 
 
 def test_a_batch_of_ships_gives_what_each_gives_alone_bit_for_bit(tmp_path):
-    from ship_bringup.sweep_engine import run_chunk
-    from ship_bringup.sweep_run import tasks_of
+    from ship_sweep.engine import run_chunk
+    from ship_sweep.execution import tasks_of
 
     path = tmp_path / "batch.yaml"
     path.write_text(
@@ -303,7 +303,7 @@ def test_a_batch_of_ships_gives_what_each_gives_alone_bit_for_bit(tmp_path):
     sweep = load_sweep(path)
     samples = design(sweep)  # 3 draws x 3 seas x 2 limits: some diverge, three wave groups
     tasks = tasks_of(sweep.text, sweep.base.path.read_text(), sweep.base.nodes, samples, sweep.duration)
-    from ship_bringup.sweep_engine import batch_controller, build_task
+    from ship_sweep.engine import batch_controller, build_task
 
     assert batch_controller([build_task(t) for t in tasks]) is not None  # one step_batch for the 18
     batch = run_chunk(tasks, batch=True)

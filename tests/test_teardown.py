@@ -1,4 +1,4 @@
-"""The teardown watchdog of run_node (interface.Teardown), over real DDS: a node process whose
+"""The teardown watchdog of run_node (ship_graph.teardown.Teardown), over real DDS: a node process whose
 teardown step hangs still exits, in bounded time, with its own exit code, naming the step.
 
 The hang is forced through the documented hook SHIP_SIM_TEARDOWN_STALL=STEP (the step blocks
@@ -12,7 +12,7 @@ import time
 
 import pytest
 
-from ship_plant.interface import TEARDOWN_GRACE_S, TEARDOWN_STALL_ENV
+from ship_graph.teardown import TEARDOWN_GRACE_S, TEARDOWN_STALL_ENV
 
 READY_S = 60.0  # a node process's start, on a loaded 2-core machine
 # the Python watcher ends the process at the step's limit, the native timer 1 s after it

@@ -16,12 +16,11 @@ setup(
     zip_safe=False,
     maintainer="ship SIL developers",
     maintainer_email="ship-sil@example.org",
-    description="Runner, scenarios, recorder and analysis of the ship SIL graph.",
+    description="Scenarios, views and the ship-sim runner that brings the ship SIL graph up.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
             "ship-sim = ship_bringup.cli:main",
-            "recorder_node = ship_bringup.recorder_node:main",
         ]
     },
 )

@@ -84,9 +84,9 @@ def _main(argv: list[str] | None) -> int:
     recover_p = sub.add_parser("recover", help="rebuild a bag left unfinished (killed, disk full)")
     recover_p.add_argument("bag", type=Path)
     recover_p.add_argument("--keep-original", action="store_true", help="keep the torn file as *.unfinished")
-    from .sweep_run import add_parser as add_sweep_parser
-
-    add_sweep_parser(sub)
+    verbs = _plugin_verbs()
+    for verb in verbs.values():
+        verb.add_parser(sub)
     args = parser.parse_args(argv)
 
     if args.command == "list":
@@ -95,10 +95,8 @@ def _main(argv: list[str] | None) -> int:
         return 0
     if args.command == "run":
         return _run(args)
-    if args.command == "sweep":
-        from .sweep_run import main as sweep_main
-
-        return sweep_main(args)
+    if args.command in verbs:
+        return verbs[args.command].main(args)
     if args.command == "recover":
         return _recover(args.bag, args.keep_original)
     if args.command == "analyze":
@@ -107,7 +105,7 @@ def _main(argv: list[str] | None) -> int:
     if len(labels) != len(args.bags):
         print("ship-sim compare: give one label per bag", file=sys.stderr)
         return 2
-    from .analysis import plot_runs
+    from ship_analysis.analysis import plot_runs
 
     runs = []
     for bag, label in zip(args.bags, labels, strict=True):
@@ -125,9 +123,21 @@ def _main(argv: list[str] | None) -> int:
     return 0
 
 
+VERBS_GROUP = "ship_sim.verbs"  # entry points: name = module with add_parser(subparsers) and main(args)
+
+
+def _plugin_verbs() -> dict:
+    """The verbs other packages add to ship-sim (ship_sweep's `sweep`), as ros2cli's are added:
+    an entry point in the group names a module; this package imports none of them by name, so
+    packages above it (ship_sweep needs the runner) add verbs without an import cycle."""
+    from importlib.metadata import entry_points
+
+    return {ep.name: ep.load() for ep in sorted(entry_points(group=VERBS_GROUP), key=lambda e: e.name)}
+
+
 def _read(command: str, bag: Path, label: str | None = None):
     """The bag's RunData, or None after one line on stderr saying why it cannot be read."""
-    from .analysis import read_bag
+    from ship_analysis.analysis import read_bag
 
     if not bag.exists():
         print(f"ship-sim {command}: no bag {bag}", file=sys.stderr)
@@ -213,7 +223,7 @@ def _compose_option(value: str | None) -> bool | str | tuple[str, ...]:
 
 
 def _recover(bag: Path, keep_original: bool) -> int:
-    from .bag_recovery import BagError, recover_bag
+    from ship_recorder.bag_recovery import BagError, recover_bag
 
     try:
         report = recover_bag(bag, keep_original=keep_original)
@@ -225,8 +235,8 @@ def _recover(bag: Path, keep_original: bool) -> int:
 
 
 def _analyze(bag: Path, out: Path) -> int:
-    from .actuator_analysis import add_actuator_analysis
-    from .analysis import metrics, plot_runs, write_metrics
+    from ship_analysis.actuator_analysis import add_actuator_analysis
+    from ship_analysis.analysis import metrics, plot_runs, write_metrics
 
     run = _read("analyze", bag)
     if run is None:

@@ -29,17 +29,16 @@ import traceback
 import rclpy
 from rclpy.signals import SignalHandlerOptions
 
-from ship_plant.interface import (
+from ship_graph.lifecycle import (
     SHUTDOWN,
     SPIN_POLL_S,
-    Teardown,
     drain,
-    exit_now,
     install_stop_signals,
     make_executor,
     spin_until,
     wait_for_acks,
 )
+from ship_graph.teardown import Teardown, exit_now
 
 from .scenario import ScenarioError, load_scenario
 from .validate import build_node, check_finite, node_arguments
@@ -160,7 +159,7 @@ def _stop(nodes: dict[str, object], codes: dict[str, int]) -> None:
                 members[0].get_logger().warning(f"unacknowledged messages on {', '.join(unacked)}")
         recorder = nodes.get("recorder")
         if recorder is not None:
-            from .recorder_node import finish
+            from ship_recorder.recorder_node import finish
 
             finish(recorder, publishers_gone_s=0.0)  # the others are in this process, acknowledged
             codes["recorder"] = codes.get("recorder") or recorder.exit_code

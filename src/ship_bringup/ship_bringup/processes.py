@@ -27,7 +27,7 @@ NODE_MODULES = {
     "plant": "ship_plant.plant_node",
     "controller": "ship_controller.controller_node",
     "disturbance": "ship_disturbance.disturbance_node",
-    "recorder": "ship_bringup.recorder_node",
+    "recorder": "ship_recorder.recorder_node",
 }
 CONTAINER_MODULE = "ship_bringup.container"  # several nodes in one process (--compose)
 # Fast DDS default ports (RTPS spec 9.6.1.1): PB + DG * domain, PB = 7400, DG = 250;

@@ -65,7 +65,9 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 # (SIGINT, SIGTERM) timeouts of stop(): the recorder drains its queue (up to 10 s) and closes the
 # bag before it exits; SIGKILL would leave the bag unfinished.
 STOP_TIMEOUTS = {"recorder": (30.0, 10.0)}
-PLANT_INTERRUPTED = 5  # interface.PLANT_EXIT_REASONS: the plant stopped by a signal (by the runner here)
+PLANT_INTERRUPTED = (
+    5  # ship_graph.lifecycle.PLANT_EXIT_REASONS: the plant stopped by a signal (by the runner here)
+)
 
 
 def run(
@@ -105,7 +107,7 @@ def run(
         clients = [n for n in scenario.nodes if n in ("controller", "disturbance")]
         if clients:
             overrides["recorder"]["clients"] = clients
-        # the recorder draws the path and the hull the controller and the plant use (ship_bringup.frames)
+        # the recorder draws the path and the hull the controller and the plant use (ship_recorder.frames)
         controller = scenario.parameters.get("controller", {})
         path = controller.get("constraints", {}).get("path", {})
         curve = controller.get("path", {}).get("curve") if isinstance(controller.get("path"), dict) else None
@@ -329,7 +331,7 @@ def _recover_unfinished_bag(result: RunResult) -> None:
         return
     if code == 0 and (bag / "metadata.yaml").exists():
         return
-    from .bag_recovery import BagError, recover_bag
+    from ship_recorder.bag_recovery import BagError, recover_bag
 
     try:
         note = recover_bag(bag).summary()
@@ -346,8 +348,8 @@ def _recover_unfinished_bag(result: RunResult) -> None:
 
 
 def plant_failure(code: int | None, at: str, log_tail: str = "") -> str:
-    """One line: why the plant ended (interface.PLANT_EXIT_REASONS by its exit code) and when."""
-    from ship_plant.interface import PLANT_EXIT_REASONS
+    """One line: why the plant ended (ship_graph.lifecycle.PLANT_EXIT_REASONS by its exit code) and when."""
+    from ship_graph.lifecycle import PLANT_EXIT_REASONS
 
     if code is None or code < 0:
         reason = _exit_text(code)

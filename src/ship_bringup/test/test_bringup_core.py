@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from ship_bringup.analysis import settling_time
+from ship_analysis.analysis import settling_time
 from ship_bringup.processes import ros_arg
-from ship_bringup.recorder_node import stamp_ns
 from ship_bringup.scenario import ScenarioError, load_scenario, packaged_scenarios
 from ship_bringup.validate import flatten
+from ship_recorder.recorder_node import stamp_ns
 
 
 def test_flatten_names_nested_parameters_as_ros_does():

@@ -25,7 +25,7 @@ NODES = {
     "plant_node": "ship_plant.plant_node",
     "controller_node": "ship_controller.controller_node",
     "disturbance_node": "ship_disturbance.disturbance_node",
-    "recorder_node": "ship_bringup.recorder_node",
+    "recorder_node": "ship_recorder.recorder_node",
 }
 WORKDIR = "/opt/ship_sil"
 
@@ -148,7 +148,7 @@ def test_the_entrypoint_execs_ship_sim_with_its_arguments(entrypoint):
 
 def test_the_recorder_without_output_dir_gets_a_new_folder_per_start(entrypoint):
     _, seen = entrypoint("recorder_node", "--ros-args", "-r", "__ns:=/ship")
-    assert seen["argv"][:5] == ["-m", "ship_bringup.recorder_node", "--ros-args", "-r", "__ns:=/ship"]
+    assert seen["argv"][:5] == ["-m", "ship_recorder.recorder_node", "--ros-args", "-r", "__ns:=/ship"]
     assert seen["argv"][5:7] == ["--ros-args", "-p"]
     assert re.fullmatch(rf"output_dir:={WORKDIR}/runs/compose-\d{{8}}-\d{{6}}/bag", seen["argv"][7])
     _, named = entrypoint("recorder_node", SHIP_RUN_NAME="trial-3")

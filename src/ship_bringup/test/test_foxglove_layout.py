@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import json
 
-from ship_bringup import frames
 from ship_bringup.scenario import load_scenario, packaged_scenarios
-from ship_bringup.topics import PUBLISHED_BY, resolve
+from ship_recorder import frames
+from ship_recorder.run_topics import PUBLISHED_BY, resolve
 
 
 def panels_of(node) -> list[str]:

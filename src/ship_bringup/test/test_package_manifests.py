@@ -33,7 +33,7 @@ THIRD_PARTY = {
     "hypothesis": "python3-hypothesis",
     "rosbags": None,
     "mcap": None,
-    # the sweep (ship_bringup.sweep_run): no key in that copy of python.yaml for any of them
+    # the sweep (ship_sweep.execution): no key in that copy of python.yaml for any of them
     # (no python3-dask, python3-distributed nor python3-pyarrow, nor a -pip key)
     "dask": None,
     "distributed": None,
@@ -111,7 +111,10 @@ def check(package: str, files: list[Path], allowed_tags: set[str]) -> list[str]:
 
 
 def test_every_package_is_checked():
-    assert PACKAGES == ["ship_bringup", "ship_controller", "ship_disturbance", "ship_plant"]
+    assert PACKAGES == sorted(
+        ["ship_graph", "ship_plant", "ship_controller", "ship_disturbance", "ship_recorder"]
+        + ["ship_analysis", "ship_sweep", "ship_bringup"]
+    )
 
 
 @pytest.mark.parametrize("package", PACKAGES)
@@ -131,9 +134,9 @@ def test_every_import_of_the_tests_is_a_dependency(package):
 def test_the_recorders_message_packages_are_run_dependencies():
     # recorder_node imports message modules by name (importlib) from the topic table, which
     # the import scan cannot see.
-    from ship_bringup.topics import TOPIC_TYPES
+    from ship_recorder.run_topics import TOPIC_TYPES
 
-    tags, _ = manifest("ship_bringup")
+    tags, _ = manifest("ship_recorder")
     missing = {t.split("/")[0] for t in TOPIC_TYPES.values()} - {k for k, v in tags.items() if v & RUN_TAGS}
     assert missing == set()
 

@@ -7,14 +7,7 @@ from pathlib import Path
 import pytest
 
 from ship_bringup.processes import MAX_SAFE_DOMAIN, _candidate_domains, _die_with_parent
-from ship_bringup.runner import (
-    RunError,
-    RunResult,
-    _exit_text,
-    _sim_time_text,
-    check_out_dir,
-    node_program,
-)
+from ship_bringup.runner import RunError, RunResult, _exit_text, _sim_time_text, check_out_dir, node_program
 from ship_bringup.validate import non_finite
 
 

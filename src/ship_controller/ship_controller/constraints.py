@@ -350,11 +350,9 @@ def generate_source(abstract: AbstractSet) -> str:
 
 
 def _with_path(constraints: list[Constraint], path) -> list[Constraint]:
-    if path is None:
-        return list(constraints)
-    from .path import path_constraints
-
-    return list(constraints) + path_constraints(path)
+    # path.constraints() (ship_controller.path.PathSpec) rather than importing path, which
+    # builds its constraints from this module: the dependency runs one way.
+    return list(constraints) if path is None else list(constraints) + path.constraints()
 
 
 def _text_key(constraints: list[Constraint], path) -> str:

@@ -28,23 +28,13 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 
+from ship_graph.lifecycle import run_node
+from ship_graph.messages import NS_PER_S, make_wrench, ns_to_stamp, stamp_to_ns, state_from_odometry
+from ship_graph.odometry import OdometryAnswerer
+from ship_graph.parameters import declare, on_set_parameters
+from ship_graph.topics import BODY_FRAME_ID, CONTROL_WRENCH_TOPIC, DEFAULT_NAMESPACE, WRITER_QOS
 from ship_plant.actuators import load_actuator_set
 from ship_plant.dynamics import ShipModel
-from ship_plant.interface import (
-    BODY_FRAME_ID,
-    CONTROL_WRENCH_TOPIC,
-    DEFAULT_NAMESPACE,
-    NS_PER_S,
-    WRITER_QOS,
-    OdometryAnswerer,
-    declare,
-    make_wrench,
-    ns_to_stamp,
-    on_set_parameters,
-    run_node,
-    stamp_to_ns,
-    state_from_odometry,
-)
 from ship_plant.vessel import load_vessel
 
 from .constraints import CompiledConstraints, Constraint, ConstraintError

@@ -64,6 +64,10 @@ class PathSpec:
     speed_beta: float = 1.0  # 1/s
     speed_constraint: str = "along_path"  # or "surge"
 
+    def constraints(self) -> list[Constraint]:
+        """path_constraints(self): what CompiledConstraints.cached adds to a set for this group."""
+        return path_constraints(self)
+
 
 # --- formulas, for sympy expressions and numpy arrays alike ------------------------------------
 
@@ -142,7 +146,7 @@ def path_constraints(spec: PathSpec) -> list[Constraint]:
     ]
 
 
-# --- numpy: the curve as the analysis sees it (f, gradient: ship_bringup.frames.path_function) ---
+# --- numpy: the curve as the analysis sees it (f, gradient: ship_recorder.frames.path_function) ---
 
 
 def closest_points(f, gradient, xs, ys, iterations: int = 8):

@@ -1,8 +1,8 @@
 """The controller's compiled batch kernels: equal to the numpy code they replaced, and batch = N single calls.
 
-reference_numbers.json holds inputs and outputs of the old numpy code
-(bench/baseline_controller_numpy.py, written by bench/make_controller_reference_numbers.py
-before the kernels replaced it).
+reference_numbers.json holds inputs and outputs of the old numpy code (bench/baseline_controller_numpy.py
+of commit 23f00bd, read by bench/from_history.py), written by
+bench/make_controller_reference_numbers.py before the kernels replaced it.
 """
 
 import json

@@ -26,7 +26,7 @@ ROLL = Constraint("roll", "phi", 4.0, 4.0)
 
 
 def numeric(curve: str):
-    """f and its gradient as numpy functions of x, y (the analysis has the same, in ship_bringup.frames)."""
+    """f and its gradient as numpy functions of x, y (the analysis has the same, in ship_recorder.frames)."""
     import sympy as sp
 
     from ship_controller.constraints import ETA

@@ -16,20 +16,11 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from ship_plant.interface import (
-    BODY_FRAME_ID,
-    DEFAULT_NAMESPACE,
-    DISTURBANCE_WRENCH_TOPIC,
-    NS_PER_S,
-    WRITER_QOS,
-    OdometryAnswerer,
-    declare,
-    make_wrench,
-    on_set_parameters,
-    run_node,
-    stamp_to_ns,
-    state_from_odometry,
-)
+from ship_graph.lifecycle import run_node
+from ship_graph.messages import NS_PER_S, make_wrench, stamp_to_ns, state_from_odometry
+from ship_graph.odometry import OdometryAnswerer
+from ship_graph.parameters import declare, on_set_parameters
+from ship_graph.topics import BODY_FRAME_ID, DEFAULT_NAMESPACE, DISTURBANCE_WRENCH_TOPIC, WRITER_QOS
 from ship_plant.vessel import load_vessel
 
 from .loads import WAVE_MODES, EnvironmentConditions, EnvironmentLoads

@@ -1,7 +1,8 @@
 """The compiled batch kernels: equal to the numpy formulas they replaced, and batch = N single calls.
 
-reference_numbers.json holds inputs and outputs of the old numpy code (bench/baseline_numpy.py,
-written by bench/make_reference_numbers.py before the kernels replaced it).
+reference_numbers.json holds inputs and outputs of the old numpy code (bench/baseline_numpy.py of
+commit 23f00bd, read by bench/from_history.py), written by bench/make_reference_numbers.py
+before the kernels replaced it.
 """
 
 import json

@@ -362,19 +362,17 @@ def warm_up(model: ShipModel) -> None:
 
     Once per process, from ShipModel(): so a node pays it while it starts, not at its first
     step, which its peers wait for (compiling takes seconds; loading, a fraction of one).
+    The integrator's kernels are warmed by ship_plant.integration.warm_up (the plant node's).
     """
     global _warm
     if _warm:
         return
     _warm = True
-    from .integration import rk4_step, state_to_eta
-
     x = make_state(np.zeros(6), np.zeros(6))
     R = np.eye(3)
     model.model_forces(x[:3], R, x[7:])
     model.acceleration(x[:3], R, x[7:], np.zeros(6))
-    rk4_step(model.state_derivative, x, np.zeros(6), 0.01)
-    state_to_eta(x)
+    model.state_derivative(x, np.zeros(6))
 
 
 def make_state(eta: ArrayLike, nu: ArrayLike) -> Array:

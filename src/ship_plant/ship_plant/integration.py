@@ -89,6 +89,14 @@ def integrate_reference(
     return normalize_quaternion(sol.y[:, -1].copy())
 
 
+def warm_up(model: ShipModel) -> None:
+    """Compile or load the integrator's kernels (as dynamics.warm_up does the model's), once
+    per process: the plant node calls it while it starts, not at its first step."""
+    x = np.zeros(STATE_SIZE)
+    x[3] = 1.0
+    state_to_eta(rk4_step(model.state_derivative, x, np.zeros(6), 0.01))
+
+
 def state_to_eta(x: Array) -> Array:
     """eta = [x, y, z, phi, theta, psi] of a 13-state, or (N, 6) of (N, 13)."""
     x = np.asarray(x, dtype=float)

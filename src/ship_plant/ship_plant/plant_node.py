@@ -10,7 +10,7 @@ the set and its limits from actuator_file (ship_plant.actuators).  A Float64 has
 in lockstep the first command on each topic after step k's odometry is step k's.  The plant
 applies each actuator's lag, rate limit and bounds, and publishes what they delivered.
 
-Every ending says why, by the exit code (interface.PLANT_EXIT_REASONS) and one log line
+Every ending says why, by the exit code (ship_graph.lifecycle.PLANT_EXIT_REASONS) and one log line
 "stopped at t = X s of D s: <reason>": the plant checks its own state every step, ends
 after max_missing_steps consecutive steps without a required input, and stops when a
 second publisher of its odometry or of /clock appears on the domain.
@@ -31,32 +31,31 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-from .actuators import ActuatorSet, load_actuator_set
-from .dynamics import ShipModel, make_state
-from .integration import rk4_step
-from .interface import (
+from ship_graph.lifecycle import PLANT_EXIT_REASONS, SHUTDOWN, SHUTDOWN_SIGNAL, run_node, spin_until
+from ship_graph.messages import (
+    NS_PER_S,
+    fill_odometry,
+    make_wrench,
+    ns_to_stamp,
+    stamp_to_ns,
+    wrench_rejection,
+    wrench_to_array,
+)
+from ship_graph.parameters import declare
+from ship_graph.topics import (
     ALL_READER_QOS,
     BODY_FRAME_ID,
     CONTROL_WRENCH_TOPIC,
     DEFAULT_NAMESPACE,
     DISTURBANCE_WRENCH_TOPIC,
-    NS_PER_S,
     ODOM_TOPIC,
-    PLANT_EXIT_REASONS,
-    SHUTDOWN,
-    SHUTDOWN_SIGNAL,
     WORLD_FRAME_ID,
     WRITER_QOS,
-    declare,
-    fill_odometry,
-    make_wrench,
-    ns_to_stamp,
-    run_node,
-    spin_until,
-    stamp_to_ns,
-    wrench_rejection,
-    wrench_to_array,
 )
+
+from .actuators import ActuatorSet, load_actuator_set
+from .dynamics import ShipModel, make_state
+from .integration import rk4_step, warm_up
 from .kinematics import quaternion_to_rotation
 from .state_limits import STATE_LIMITS, beyond_limits
 from .vessel import load_vessel
@@ -156,6 +155,7 @@ class PlantNode(Node):
             force_uncertainty=p["force_uncertainty"],
             current_ned=current,
         )
+        warm_up(self.model)  # the integrator's kernels, at start rather than at the first step
         self.x = make_state(p["initial_pose"], p["initial_velocity"])
         self.step = 0
         self.awaited_ns = -1  # lockstep: the stamp the plant is waiting for, -1 when not waiting

@@ -36,7 +36,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from ship_plant.kinematics import Array, Rzyx, quaternion_to_euler, quaternion_to_rotation
 
-from .topics import resolve
+from .run_topics import resolve
 
 TF_MSGTYPE = "tf2_msgs/msg/TFMessage"
 MARKER_MSGTYPE = "visualization_msgs/msg/Marker"

@@ -15,7 +15,7 @@ import pytest
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-from ship_bringup.analysis import metrics, plot_runs, read_bag, write_metrics
+from ship_analysis.analysis import metrics, plot_runs, read_bag, write_metrics
 from ship_plant.kinematics import euler_to_quaternion
 
 TS = get_typestore(Stores.ROS2_JAZZY)

@@ -41,11 +41,13 @@ from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, Qo
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-from ship_plant.interface import DEFAULT_NAMESPACE, SHUTDOWN, SPIN_POLL_S, declare, run_node, sole_publisher
+from ship_graph.lifecycle import SHUTDOWN, SPIN_POLL_S, run_node
+from ship_graph.parameters import declare
+from ship_graph.topics import DEFAULT_NAMESPACE, sole_publisher
 
 from .bag_recovery import BagError, ChunkedMcapBag
 from .frames import BagFrames
-from .topics import COMMAND_TYPE, INPUT_TOPICS, PLANT_ONLY, PUBLISHED_BY, actuator_topics
+from .run_topics import COMMAND_TYPE, INPUT_TOPICS, PLANT_ONLY, PUBLISHED_BY, actuator_topics
 
 STORAGES = ("mcap", "sqlite3")
 NS_PER_S = 1_000_000_000
@@ -221,7 +223,7 @@ class RecorderNode(Node):
         unknown = set(clients) - set(PUBLISHED_BY) - {"plant"}
         if unknown:
             raise ValueError(f"parameter 'clients': unknown node(s) {sorted(unknown)}")
-        # /tf, /tf_static and the markers for REP-103 viewers (ship_bringup.frames); checked before the bag
+        # /tf, /tf_static and the markers for REP-103 viewers (ship_recorder.frames); checked before the bag
         self.frames = BagFrames(self.get_namespace(), path_expression, vessel_file)
         self.path = Path(output)
         if self.path.exists():
@@ -285,7 +287,7 @@ class RecorderNode(Node):
         return True
 
     def add_extra_topic(self, topic: str, msgtype: str, offered_qos_profiles=()) -> _Topic:
-        """A connection for messages the recorder writes itself (frames, markers: ship_bringup.frames).
+        """A connection for messages the recorder writes itself (frames, markers: ship_recorder.frames).
 
         Write to it with write_extra; it is counted and closed with the rest of the bag.
         """

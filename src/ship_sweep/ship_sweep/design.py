@@ -45,8 +45,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from .processes import NODE_MODULES
-from .scenario import Scenario, ScenarioError, load_scenario
+from ship_bringup.processes import NODE_MODULES
+from ship_bringup.scenario import Scenario, ScenarioError, load_scenario
 
 SIMULATED_NODES = ("plant", "controller", "disturbance")  # what a sample runs (the recorder: nothing)
 KINDS = ("uniform", "normal", "choice", "integers", "grid")
@@ -271,7 +271,7 @@ def declarations(sweep: Sweep) -> dict[str, dict]:
     import rclpy
     from rcl_interfaces.msg import ParameterType
 
-    from .validate import NODE_CLASSES
+    from ship_bringup.validate import NODE_CLASSES
 
     names = {"bool": ParameterType.PARAMETER_BOOL, "integer": ParameterType.PARAMETER_INTEGER}
     names |= {"double": ParameterType.PARAMETER_DOUBLE, "string": ParameterType.PARAMETER_STRING}
@@ -400,7 +400,7 @@ def check_values(sweep: Sweep, parameter: str, values) -> None:
 
 def validate_extremes(sweep: Sweep) -> None:
     """The base scenario built by the nodes (validate.validate): all low, all high, each discrete value."""
-    from .validate import validate
+    from ship_bringup.validate import validate
 
     for d in sweep.parameters:
         for value in d.extremes():

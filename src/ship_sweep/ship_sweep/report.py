@@ -141,7 +141,7 @@ def plot(sweep, rows: list[dict], out_dir: Path, every_metric: bool = False) -> 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .analysis import save_figure
+    from ship_analysis.analysis import save_figure
 
     out_dir.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
@@ -259,12 +259,15 @@ def plot(sweep, rows: list[dict], out_dir: Path, every_metric: bool = False) -> 
 
 
 def write_report(
-    sweep, out: Path, plan: list[dict], wall_s: float | None = None, every_metric: bool = False
+    sweep,
+    out: Path,
+    plan: list[dict],
+    rows: list[dict],
+    wall_s: float | None = None,
+    every_metric: bool = False,
 ) -> dict:
-    """summary.json and the figures (every_metric: also one figure per metric beyond the key ones)."""
-    from .sweep_run import read_rows
-
-    rows = read_rows(out)
+    """summary.json and the figures of rows (execution.read_rows(out)) in out (every_metric: also
+    one figure per metric beyond the key ones)."""
     summary = summarize(sweep, rows, plan, wall_s)
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_plain) + "\n")
     if rows:

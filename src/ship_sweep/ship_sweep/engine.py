@@ -200,7 +200,7 @@ def building():
 
 def build(scenario_path: Path, overrides: dict[str, dict[str, object]]) -> SampleObjects:
     """The node classes built in-process with the scenario file and the overrides (ValueError naming why)."""
-    from .processes import NODE_MODULES
+    from ship_bringup.processes import NODE_MODULES
 
     names = [NODE_MODULES[n] for n in ("plant", "controller", "disturbance") if n in overrides]
     with building(), _vessels_parsed_once(names):
@@ -243,8 +243,8 @@ def _shared_context():
 
 def _build(scenario_path: Path, overrides: dict[str, dict[str, object]]) -> SampleObjects:
 
-    from .processes import NODE_MODULES, ros_arg
-    from .validate import NODE_CLASSES
+    from ship_bringup.processes import NODE_MODULES, ros_arg
+    from ship_bringup.validate import NODE_CLASSES
 
     nodes = {}
     try:
@@ -693,7 +693,7 @@ def simulate_batch(objects: list[SampleObjects]) -> list[SampleRun]:
 
 def run_data(run: SampleRun, name: str, path: dict | None, max_abs_wrench: float):
     """The analysis.RunData that read_bag would build from this run's bag."""
-    from .analysis import RunData, Series
+    from ship_analysis.analysis import RunData, Series
 
     t = run.t
     wrenches = {}
@@ -749,7 +749,7 @@ def _row_of(task: dict) -> dict:
 
 
 def _finish(row: dict, objects: SampleObjects, run: SampleRun, task: dict) -> dict:
-    from .analysis import metrics
+    from ship_analysis.analysis import metrics
 
     data = run_data(run, f"sample-{task['index']}", objects.path, objects.max_abs_wrench)
     row |= {

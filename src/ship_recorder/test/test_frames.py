@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from rosbags.typesys import Stores, get_typestore
 
-from ship_bringup import frames
 from ship_plant.kinematics import Rzyx, euler_to_quaternion, quaternion_to_euler
 from ship_plant.vessel import load_vessel
+from ship_recorder import frames
 
 TS = get_typestore(Stores.ROS2_JAZZY)
 T = TS.types

@@ -6,10 +6,10 @@ The output folder::
     DIR/base.yaml             the base scenario as it was (every sample is it with values replaced)
     DIR/design.json           every sample: index, draw, seed, parameters (the plan, fixed at the start)
     DIR/results/part-*.parquet  the rows, one file per flush (written to a temporary name, then renamed)
-    DIR/summary.json, DIR/figures/   from sweep_report, once every sample has its row
+    DIR/summary.json, DIR/figures/   from report.py, once every sample has its row
 
 Tasks: `chunk` samples per Dask task (default: two tasks per worker thread, at most MAX_CHUNK
-samples), stepped together along a batch axis (sweep_engine.simulate_batch, the default) or,
+samples), stepped together along a batch axis (engine.simulate_batch, the default) or,
 without `batch`, run one after another.  The client gathers
 results as they complete and flushes them at least every `flush_s` seconds (default 2 s)
 as a new part file; a part is complete or absent (os.replace), so a kill -9 of the sweep
@@ -29,7 +29,7 @@ import threading
 import time
 from pathlib import Path
 
-from .sweep import Sweep, SweepError, design, load_sweep, sample_overrides
+from .design import Sweep, SweepError, design, load_sweep, sample_overrides
 
 RESULTS = "results"
 
@@ -50,7 +50,7 @@ def _watch_parent(parent_pid: int) -> None:
 
 def run_tasks(tasks: list[dict], parent_pid: int | None = None, batch: bool = False) -> list[dict]:
     """The Dask task: a chunk of samples, one after another or (batch) stepped together."""
-    from .sweep_engine import run_chunk
+    from .engine import run_chunk
 
     if parent_pid is not None:
         _watch_parent(parent_pid)
@@ -168,7 +168,7 @@ def _saved_base(out: Path, sweep: Sweep | None = None):
     """DIR/base.yaml, named as the base scenario the sweep was started from."""
     from dataclasses import replace
 
-    from .scenario import load_scenario
+    from ship_bringup.scenario import load_scenario
 
     base = load_scenario(str(out / "base.yaml"))
     saved = json.loads((out / "design.json").read_text())
@@ -234,11 +234,11 @@ def run_sweep(
     """Run (or resume) a sweep into out; returns summary.json's content.
 
     chunk None: auto_chunk of the samples to run over the cluster's worker threads; all_figures:
-    also a figure of every metric against the parameters (sweep_report.plot's every_metric).
+    also a figure of every metric against the parameters (report.plot's every_metric).
     """
     from distributed import Client, LocalCluster, as_completed
 
-    from .sweep_report import write_report
+    from .report import write_report
 
     sweep, plan = prepare(sweep_file, out, samples, resume)
     # parts a kill -9 left as temporaries are not results
@@ -290,7 +290,8 @@ def run_sweep(
                 cluster.close()
     if meter is not None:
         meter.close()
-    return write_report(sweep, out, plan, wall_s=time.monotonic() - start, every_metric=all_figures)
+    rows = read_rows(out)
+    return write_report(sweep, out, plan, rows, wall_s=time.monotonic() - start, every_metric=all_figures)
 
 
 # ---- replay: one sample over DDS ----------------------------------------------------------
@@ -300,11 +301,12 @@ def replay(out: Path, index: int, tolerance: float = 1e-9, wall_timeout: float =
     """Sample `index` as a scenario file, run over the DDS graph with a bag; its metrics against its row."""
     import math
 
-    from .analysis import metrics, read_bag
-    from .runner import run
-    from .scenario import load_scenario
-    from .sweep import write_sample_scenario
-    from .sweep_engine import flat_metrics
+    from ship_analysis.analysis import metrics, read_bag
+    from ship_bringup.runner import run
+    from ship_bringup.scenario import load_scenario
+
+    from .design import write_sample_scenario
+    from .engine import flat_metrics
 
     saved = json.loads((out / "design.json").read_text())
     plan = {s["index"]: s for s in saved["design"]}

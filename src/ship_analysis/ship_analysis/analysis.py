@@ -6,7 +6,7 @@ step (2^31 s), wrong frame ids, second answers to a step.  read_bag keeps
 
 - odometry that is finite, in the frames of the run (the most common frame_id and
   child_frame_id pair), once per stamp: these stamps are the steps;
-- wrenches that the plant would accept (ship_plant.interface.wrench_rejection: frame
+- wrenches that the plant would accept (ship_graph.messages.wrench_rejection: frame
   id = the odometry's child_frame_id, finite, every component within max_abs_wrench),
   stamped at a step, and per topic only the first of a step (the plant applies the
   first valid wrench of a step; later ones are duplicates);
@@ -104,9 +104,9 @@ def rejection_key(reason: str) -> str:
 def read_bag(bag: Path, name: str | None = None, max_abs_wrench: float = MAX_ABS_WRENCH) -> RunData:
     """Everything the analysis needs from a bag, by topic name (namespace stripped), what the
     plant applied only (see the module's docstring)."""
-    # The plant's own check.  It lives in ship_plant.interface, which imports rclpy (the
+    # The plant's own check.  It lives in ship_graph.messages, which imports rclpy (the
     # module only: no context, no DDS); imported here so that plotting needs no rclpy.
-    from ship_plant.interface import wrench_rejection
+    from ship_graph.messages import wrench_rejection
 
     typestore = get_typestore(Stores.ROS2_JAZZY)
     odom: list[tuple[str, int, tuple[str, str], list[float]]] = []
@@ -336,8 +336,7 @@ def path_track(run: RunData) -> PathTrack:
     """The track of a path run against its curve (run.path), from the odometry alone."""
     from ship_controller.path import cross_track_error, heading_error, unit_tangent
     from ship_plant.kinematics import quaternion_to_euler, quaternion_to_rotation
-
-    from .frames import path_function  # the curve as the recorder draws it (controller's parser)
+    from ship_recorder.frames import path_function  # the curve as the recorder draws it (controller's parser)
 
     f, gradient = path_function(run.path["curve"])
     v = run.odom.values
@@ -442,7 +441,7 @@ def plot_runs(runs: list[RunData], out_dir: Path) -> list[Path]:
     curves = {r.path["curve"] for r in runs if r.path is not None}
     xy = np.concatenate([r.odom.values[:, :2] for r in runs])
     if curves:
-        from .frames import path_points
+        from ship_recorder.frames import path_points
 
         low, high = xy.min(axis=0), xy.max(axis=0)
         half = 0.5 * float(np.max(high - low)) + 3.0

@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 from ship_bringup.scenario import load_scenario
-from ship_bringup.sweep import SweepError, design, parse_sweep, sample_overrides, scenario_text
+from ship_sweep.design import SweepError, design, parse_sweep, sample_overrides, scenario_text
 
 BASE = "base: paper_uncertain_compensated\n"
 

@@ -1,0 +1,20 @@
+from setuptools import find_packages, setup
+
+package_name = "ship_graph"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    extras_require={"test": ["pytest"]},
+    zip_safe=False,
+    maintainer="ship SIL developers",
+    maintainer_email="ship-sil@example.org",
+    description="The graph's shared plumbing: topics and QoS, stamps and conversions, node lifecycle.",
+    license="Apache-2.0",
+)
