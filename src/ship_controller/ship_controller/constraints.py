@@ -328,6 +328,17 @@ class AbstractSet:
         ]
 
 
+def make_printer(printer_class):
+    """The kernel printer, strict where sympy has the setting (1.13 and later: an expression
+    Python cannot print raises).  Older sympy (Ubuntu noble's python3-sympy) refuses the
+    unknown setting, so it is left out there; what such a printer cannot print is then
+    refused by generate_source (printer._not_supported)."""
+    settings = {"fully_qualified_modules": True}
+    if "strict" in getattr(printer_class, "_default_settings", {}):
+        settings["strict"] = True
+    return printer_class(settings)
+
+
 def generate_source(abstract: AbstractSet) -> str:
     """The generated module's source: the rows of derive_rows printed, after common subexpressions."""
     import sympy as sp
@@ -335,10 +346,12 @@ def generate_source(abstract: AbstractSet) -> str:
     rows = abstract.derive()
     outputs = [e for A_row, b, value, rate in rows for e in (*A_row, b, value, rate)]
     replacements, reduced = sp.cse(outputs)
-    printer = _kernel_printer()({"fully_qualified_modules": True, "strict": True})
+    printer = make_printer(_kernel_printer())
     lines = [f"    {symbol} = {printer.doprint(expr)}" for symbol, expr in replacements]
     for k, expr in enumerate(reduced):
         lines.append(f"    out[{k // ROW_SIZE}, {k % ROW_SIZE}] = {printer.doprint(expr)}")
+    if getattr(printer, "_not_supported", None):
+        raise ConstraintError(f"cannot compile: {', '.join(sorted(map(str, printer._not_supported)))}")
     unpack = [f"    {CONSTANT_PREFIX}{j} = k[{j}]" for j in range(len(abstract.constants))]
     description = "\n".join(
         f"{e} = 0 (alpha {a}, beta {b})"

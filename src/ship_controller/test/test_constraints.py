@@ -93,3 +93,20 @@ def test_velocity_level_constraint_rows():
 def test_bad_expressions_name_the_constraint(expression, message):
     with pytest.raises(ConstraintError, match=message):
         CompiledConstraints([Constraint("bad", expression)])
+
+
+def test_the_kernel_printer_leaves_out_strict_where_sympy_lacks_it():
+    # sympy before 1.13 (Ubuntu noble's python3-sympy, the Docker image's) has no 'strict'
+    # setting and refuses it: "Unknown setting 'strict'".  A printer class without it stands in.
+    import sympy as sp
+
+    from ship_controller.constraints import _kernel_printer, make_printer
+
+    modern = _kernel_printer()
+    assert "strict" in modern._default_settings  # sympy 1.14, pinned: strict is used
+    old_settings = {k: v for k, v in modern._default_settings.items() if k != "strict"}
+    older = type("OlderPrinter", (modern,), {"_default_settings": old_settings})
+    with pytest.raises(TypeError, match="strict"):
+        older({"strict": True})
+    x = sp.Symbol("x")
+    assert make_printer(older).doprint(sp.sin(x) ** 2) == make_printer(modern).doprint(sp.sin(x) ** 2)
