@@ -19,6 +19,7 @@ written); 128 + N stopped by signal N (SIGINT 130, SIGTERM 143, SIGHUP 129).
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 from datetime import datetime
@@ -40,6 +41,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _main(argv: list[str] | None) -> int:
     parser = argparse.ArgumentParser(prog="ship-sim", description="ship SIL simulation over ROS 2")
+    parser.add_argument("--version", action="version", version=f"ship-sim {_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
     run_p = sub.add_parser("run", help="run a scenario (a file, or a packaged scenario's name)")
     run_p.add_argument("scenario")
@@ -121,6 +123,28 @@ def _main(argv: list[str] | None) -> int:
     for path in figures:
         print(path)
     return 0
+
+
+def _version() -> str:
+    """The installed ship_bringup's version, and the ROS distribution it runs on."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        own = version("ship_bringup")
+    except PackageNotFoundError:  # run from a source tree without installing
+        own = "unknown (not installed)"
+    return f"{own} (ROS 2 {os.environ.get('ROS_DISTRO', 'jazzy')}, rclpy {_rclpy_version()})"
+
+
+def _rclpy_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    for dist in ("ros-jazzy-rclpy", "ros-rclpy", "rclpy"):
+        try:
+            return version(dist)
+        except PackageNotFoundError:
+            continue
+    return "unknown"
 
 
 VERBS_GROUP = "ship_sim.verbs"  # entry points: name = module with add_parser(subparsers) and main(args)

@@ -51,3 +51,15 @@ def test_ros_arg_quotes_strings_that_yaml_would_read_as_other_types():
     for text in ("1.0", "true", "[1]", "x: 1", "x**2 - y", "phi", "it's 1"):
         # what rcl reads back from `-p name:=<arg>` (YAML) is the string itself
         assert yaml.safe_load(ros_arg(text)) == text, text
+
+
+def test_ship_sim_version_names_the_package_and_rclpy(capsys):
+    from importlib.metadata import version
+
+    from ship_bringup.cli import main
+
+    with pytest.raises(SystemExit) as exit_:
+        main(["--version"])
+    assert exit_.value.code == 0
+    out = capsys.readouterr().out
+    assert out.startswith(f"ship-sim {version('ship_bringup')} (ROS 2 ") and "rclpy 7." in out

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import os
 import signal
+import sys
+import tempfile
 import threading
 import time
 from collections.abc import Callable
@@ -96,6 +99,55 @@ def wait_for_acks(nodes, timeout_s: float = None) -> list[str]:
     ]
 
 
+def wants_help(argv: list[str]) -> bool:
+    """-h or --help among a node program's own arguments (those before --ros-args)."""
+    own = argv[1 : argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
+    return "-h" in own or "--help" in own
+
+
+def print_parameters(make_node: Callable[[], object], name: str) -> int:
+    """Print the node's parameters (type, default, range, whether settable while running,
+    description) as it declares them (ship_graph.parameters.declare); the exit code (0).
+
+    The node is built with its defaults, with discovery off, in a temporary working folder
+    (what it writes at start goes there and is removed); a node that refuses its defaults
+    (the recorder needs output_dir) has declared its parameters by then.
+    """
+    from rcl_interfaces.msg import ParameterType
+
+    from . import parameters
+
+    kinds = {v: k[10:].lower() for k, v in vars(ParameterType).items() if k.startswith("PARAMETER_")}
+    previous = os.getcwd()
+    parameters.DECLARED = []
+    with tempfile.TemporaryDirectory(prefix=f"{name}-help-") as folder:
+        os.chdir(folder)
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "OFF"
+        context = rclpy.Context()
+        rclpy.init(args=["--ros-args", "--log-level", "fatal"], context=context)
+        try:
+            make_node(context=context).destroy_node()
+        except Exception:  # noqa: BLE001 - a required parameter without a default: declared already
+            pass
+        finally:
+            context.try_shutdown()
+            os.chdir(previous)
+    lines = [f"{name}: its ROS parameters (set with --ros-args -p NAME:=VALUE or --params-file FILE)"]
+    for parameter, value, d in sorted(parameters.DECLARED, key=lambda e: e[0]):
+        ranges = [(f"{r.from_value:g}", f"{r.to_value:g}") for r in d.floating_point_range]
+        ranges += [(str(r.from_value), str(r.to_value)) for r in d.integer_range]
+        extra = [f"range [{low}, {high}]" for low, high in ranges]
+        if d.additional_constraints:
+            extra.append(d.additional_constraints)
+        extra.append("read-only" if d.read_only else "settable while running")
+        kind = kinds.get(d.type, type(value).__name__)
+        lines.append(f"  {parameter} ({kind}, default {value!r}; {', '.join(extra)})")
+        if d.description:
+            lines.append(f"      {d.description}")
+    print("\n".join(lines))
+    return 0
+
+
 def run_node(
     make_node: Callable[[], object],
     name: str,
@@ -119,6 +171,8 @@ def run_node(
     with the GIL held.  By executor.shutdown, destroy_node and rclpy.try_shutdown what the
     node sent is acknowledged (or reported as not); they only release what os._exit releases.
     """
+    if wants_help(sys.argv):
+        exit_now(print_parameters(make_node, name))
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     install_stop_signals()
     executor = make_executor(name=name)

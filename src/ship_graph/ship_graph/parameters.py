@@ -6,6 +6,10 @@ from collections.abc import Callable
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 
+# Set to a list by lifecycle.print_parameters (a node's --help): every declaration is kept in
+# it as (name, default, descriptor).
+DECLARED: list | None = None
+
 
 def declare(
     node, name: str, default, description: str, low=None, high=None, choices=None, dynamic: bool = False
@@ -25,6 +29,8 @@ def declare(
             descriptor.integer_range = [IntegerRange(from_value=low, to_value=high)]
     if choices:
         descriptor.additional_constraints = f"one of {', '.join(choices)}"
+    if DECLARED is not None:
+        DECLARED.append((name, default, descriptor))
     value = node.declare_parameter(name, default, descriptor).value
     if value is None and isinstance(default, list):
         value = []  # a YAML `[]` has no element type, so rcl leaves the parameter unset
