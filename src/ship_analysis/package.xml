@@ -13,8 +13,7 @@
   <exec_depend>ship_controller</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>  <!-- also brings contourpy, which has no key of its own -->
-  <!-- No rosdep key exists for rosbags (none in rosdistro's rosdep/python.yaml, nor python3-rosbags-pip):
-       pip installs it at the version requirements.txt pins, as docker/Dockerfile does. -->
+  <exec_depend>python3-rosbags-pip</exec_depend>  <!-- rosbags: reads the bags -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -22,9 +22,10 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-sympy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>  <!-- frames' path lines: contourpy, which matplotlib brings and has no key of its own -->
-  <!-- No rosdep key exists for rosbags or mcap (none in rosdistro's rosdep/python.yaml, neither
-       python3-rosbags-pip nor python3-mcap-pip): install them with pip at the versions
-       requirements.txt pins, as docker/Dockerfile does. -->
+  <exec_depend>python3-rosbags-pip</exec_depend>  <!-- rosbags: writes the bags -->
+  <!-- No rosdep key exists for mcap (the bag recovery's reader; no python3-mcap-pip in
+       rosdistro's rosdep/python.yaml): pip installs it, at the version requirements.txt
+       pins, as docker/Dockerfile does. -->
 
   <test_depend>python3-pytest</test_depend>
 

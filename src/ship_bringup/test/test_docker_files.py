@@ -92,11 +92,14 @@ def test_the_image_installs_every_rosdep_key_and_pip_package_the_manifests_name(
     keys = set()
     for manifest in ROOT.glob("src/ship_*/package.xml"):
         keys |= {e.text.strip() for e in ET.parse(manifest).getroot() if e.tag.endswith("depend")}
-    assert {k for k in keys if k.startswith("python3-")} <= apt
-    # rosbags and mcap have no rosdep key (see the package.xml comments): pip, at the pinned version
     pip = dict(re.findall(r"\b([a-z0-9_-]+)==([^\s]+)", run.split("pip3 install")[1]))
+    pip_keys = {k for k in keys if k.startswith("python3-") and k.endswith("-pip")}
+    assert {k for k in keys if k.startswith("python3-")} - pip_keys <= apt
+    # a -pip key (python3-rosbags-pip) is a pip package; mcap, daqp and the sweep's libraries
+    # have no rosdep key (see the package.xml comments): pip, at the pinned version
+    assert {k[len("python3-") : -len("-pip")] for k in pip_keys} <= set(pip)
     pins = _pinned_requirements()
-    assert {"rosbags", "mcap"} <= set(pip)
+    assert {"rosbags", "mcap", "daqp", "dask", "distributed", "pyarrow"} <= set(pip)
     assert {name: pins.get(name) for name in pip} == pip
 
 

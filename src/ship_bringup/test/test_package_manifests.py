@@ -17,8 +17,9 @@ import pytest
 SRC = Path(__file__).resolve().parents[2]
 PACKAGES = sorted(p.parent.name for p in SRC.glob("ship_*/package.xml"))
 
-# Top-level module -> rosdep key, checked against rosdistro's rosdep/python.yaml (stored
-# copy, commit 000730dc).  None: no key exists there, the package.xml must say so in a
+# Top-level module -> rosdep key, checked against rosdistro's rosdep/python.yaml (commit
+# 8468e88ccd, 2026; python3-rosbags-pip is there, not in the older copy 000730dc that this
+# table was first made from).  None: no key exists there, the package.xml must say so in a
 # comment naming the module (they come from pip, see docker/Dockerfile).
 THIRD_PARTY = {
     "numpy": "python3-numpy",
@@ -31,7 +32,7 @@ THIRD_PARTY = {
     "contourpy": "python3-matplotlib",  # no key of its own; a dependency of matplotlib >= 3.6
     "pytest": "python3-pytest",
     "hypothesis": "python3-hypothesis",
-    "rosbags": None,
+    "rosbags": "python3-rosbags-pip",
     "mcap": None,
     # the sweep (ship_sweep.execution): no key in that copy of python.yaml for any of them
     # (no python3-dask, python3-distributed nor python3-pyarrow, nor a -pip key)
