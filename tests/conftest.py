@@ -12,6 +12,9 @@ import yaml
 from ship_bringup.processes import DomainLock, NodeProcess
 
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+# Each test takes a domain of its own; ship-sim honours the shell's ROS_DOMAIN_ID, so one
+# exported by the developer would put every run of the suite on one domain.
+os.environ.pop("ROS_DOMAIN_ID", None)
 
 
 @pytest.fixture

@@ -10,6 +10,7 @@ import sys
 import time
 
 import pytest
+import rclpy
 import yaml
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import Reader
@@ -108,3 +109,73 @@ def test_sigint_mid_run_leaves_a_readable_bag(tmp_path):
     assert read == sum(counts.values())
     # everything the plant stepped through is there: every odom but the last was answered
     assert abs(counts["/ship/control/wrench"] - counts["/ship/odom"]) <= 1
+
+
+def test_the_shells_ros_domain_id_is_the_runs_and_a_second_process_hears_it(tmp_path):
+    # export ROS_DOMAIN_ID=N; ship-sim run ...: the run is on N, as every ROS tool would be,
+    # and says so first; a plain rclpy listener on N (default QoS) hears the ship.
+    from nav_msgs.msg import Odometry
+    from rclpy.executors import SingleThreadedExecutor
+
+    from ship_bringup.processes import DomainLock
+
+    with DomainLock() as lock:  # a free domain, released for the run to take
+        domain = lock.domain_id
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain)
+    heard = []
+    try:
+        node = rclpy.create_node("second_terminal", context=context)
+        node.create_subscription(Odometry, "/ship/odom", heard.append, 10)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+        cmd = [sys.executable, "-m", "ship_bringup.cli", "run", "plant_only", "--duration", "3"]
+        process = subprocess.Popen(
+            [*cmd, "--realtime", "--no-analyze", "--out", str(tmp_path / "run")],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        deadline = time.monotonic() + 60
+        while process.poll() is None and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        out, err = process.communicate(timeout=30)
+    finally:
+        context.try_shutdown()
+    assert process.returncode == 0, err[-2000:]
+    assert (
+        out.splitlines()[0] == f"ship-sim: plant_only on ROS_DOMAIN_ID {domain} (the shell's ROS_DOMAIN_ID)"
+    )
+    assert len(heard) > 50, len(heard)  # 3 s at 100 Hz in real time, heard from the start or near it
+
+
+def test_a_bad_or_busy_shell_ros_domain_id_is_one_line_naming_it(tmp_path):
+    cmd = [sys.executable, "-m", "ship_bringup.cli", "run", "plant_only", "--duration", "0.1"]
+    bad = subprocess.run(
+        [*cmd, "--out", str(tmp_path / "a")],
+        env=dict(os.environ, ROS_DOMAIN_ID="ship"),
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert bad.returncode == 2 and bad.stderr.strip().splitlines() == [
+        "ship-sim: ROS_DOMAIN_ID='ship' (the shell's): not an integer 0-232; unset it for a free domain"
+    ]
+    from ship_bringup.processes import DomainLock
+
+    with DomainLock() as lock:  # held, as another run would hold it
+        busy = subprocess.run(
+            [*cmd, "--out", str(tmp_path / "b")],
+            env=dict(os.environ, ROS_DOMAIN_ID=str(lock.domain_id)),
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+    assert busy.returncode == 2, busy.stderr
+    assert (
+        f"ROS_DOMAIN_ID={lock.domain_id} (the shell's): ROS_DOMAIN_ID {lock.domain_id} is in use"
+        in busy.stderr
+    )
+    assert "unset ROS_DOMAIN_ID" in busy.stderr and not (tmp_path / "b").exists()

@@ -51,7 +51,10 @@ def _main(argv: list[str] | None) -> int:
     )
     run_p.add_argument("--realtime", action="store_true", help="step on the wall clock instead of lockstep")
     run_p.add_argument(
-        "--domain-id", type=int, help="ROS_DOMAIN_ID, 0-232 (default: a free one in 1-101; above 101 warns)"
+        "--domain-id",
+        type=int,
+        help="ROS_DOMAIN_ID, 0-232 (default: the shell's ROS_DOMAIN_ID if set, else a free one in 1-101; "
+        "above 101 warns)",
     )
     run_p.add_argument("--wall-timeout", type=float, default=600.0, help="abort after this many wall seconds")
     run_p.add_argument("--no-analyze", action="store_true", help="skip figures and metrics")
@@ -193,22 +196,32 @@ def _run(args) -> int:
                 raise RunError(f"--node {spec}: node '{name}' given twice")
             programs[name] = program
         out = args.out or Path("runs") / f"{scenario.name}-{datetime.now():%Y%m%d-%H%M%S}"
-        if args.domain_id is not None and MAX_SAFE_DOMAIN < args.domain_id <= MAX_DOMAIN:
+        domain_id, source = _domain_option(args.domain_id)
+        if domain_id is not None and MAX_SAFE_DOMAIN < domain_id <= MAX_DOMAIN:
+            named = f"--domain-id {domain_id}" if source == "--domain-id" else f"ROS_DOMAIN_ID={domain_id}"
             print(
-                f"ship-sim: warning: --domain-id {args.domain_id} is above {MAX_SAFE_DOMAIN}: its DDS ports "
+                f"ship-sim: warning: {named} is above {MAX_SAFE_DOMAIN}: its DDS ports "
                 "may collide with Linux's ephemeral ports",
                 file=sys.stderr,
             )
+
+        def announce(held: int) -> None:
+            how = {"--domain-id": "from --domain-id", "ROS_DOMAIN_ID": "the shell's ROS_DOMAIN_ID"}
+            why = how.get(source, "a free one: ROS_DOMAIN_ID is not set")
+            print(f"ship-sim: {scenario.name} on ROS_DOMAIN_ID {held} ({why})", flush=True)
+
         result = run(
             scenario,
             out,
             args.duration,
-            args.domain_id,
+            domain_id,
             args.realtime,
             args.wall_timeout,
             progress=sys.stderr.isatty(),
             programs=programs,
             compose=_compose_option(args.compose),
+            domain_source=source or "--domain-id",
+            announce=announce,
         )
     except (ScenarioError, RunError) as exc:  # found before any node started, nothing written
         print(f"ship-sim: {exc}", file=sys.stderr)
@@ -229,6 +242,24 @@ def _run(args) -> int:
     if result.interrupted:
         return 128 + signal.Signals[result.interrupted].value
     return 0 if result.ok and analysis == 0 else 1
+
+
+def _domain_option(option: int | None) -> tuple[int | None, str | None]:
+    """(the domain asked for, where from): --domain-id, else the shell's ROS_DOMAIN_ID (as
+    every ROS tool honours it), else (None, None): a free one is chosen."""
+    if option is not None:
+        return option, "--domain-id"
+    text = os.environ.get("ROS_DOMAIN_ID", "").strip()
+    if not text:
+        return None, None
+    try:
+        return int(text), "ROS_DOMAIN_ID"
+    except ValueError:
+        from .runner import RunError
+
+        raise RunError(
+            f"ROS_DOMAIN_ID={text!r} (the shell's): not an integer 0-232; unset it for a free domain"
+        ) from None
 
 
 def _compose_option(value: str | None) -> bool | str | tuple[str, ...]:

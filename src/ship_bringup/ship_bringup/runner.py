@@ -12,6 +12,7 @@ import sys
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -82,6 +83,8 @@ def run(
     on_started=None,
     programs: dict[str, list[str]] | None = None,
     compose: bool | str | tuple[str, ...] = False,
+    domain_source: str = "--domain-id",
+    announce: Callable[[int], None] | None = None,
 ) -> RunResult:
     """Run until the plant exits, then stop the other nodes: SIGINT, SIGTERM after a timeout.
 
@@ -94,9 +97,12 @@ def run(
     compose: nodes run in one process on one executor (ship_bringup.container): True the
     plant and its packaged clients (the recorder a process of its own), "all" every packaged
     node, a tuple of node names those (see _composed).
+
+    domain_source: where domain_id came from, as the messages name it ("--domain-id", or
+    "ROS_DOMAIN_ID" for the shell's); announce(domain) is called once the domain is held.
     """
     programs = dict(programs or {})
-    check_options(scenario, out_dir, duration, domain_id, wall_timeout, programs)
+    check_options(scenario, out_dir, duration, domain_id, wall_timeout, programs, domain_source)
     overrides: dict[str, dict[str, object]] = {name: {} for name in scenario.nodes}
     if duration is not None:
         overrides["plant"]["duration"] = float(duration)
@@ -135,9 +141,11 @@ def run(
     packaged = bool(composed) + len(set(scenario.nodes) - set(composed) - set(programs))
     with (
         _StopSignals() as stop,
-        _domain_lock(domain_id) as lock,
+        _domain_lock(domain_id, domain_source) as lock,
         _fork_server(lock.domain_id, packaged) as server,
     ):
+        if announce is not None:
+            announce(lock.domain_id)
         result = RunResult(out_dir=out_dir, domain_id=lock.domain_id, duration=_duration(scenario, duration))
         processes: dict[str, NodeProcess] = {}
         # raises ScenarioError before any node starts (the composed nodes: the container checks them)
@@ -418,17 +426,23 @@ def _fork_server(domain_id: int, processes: int):
         server.close()
 
 
-def _domain_lock(domain_id: int | None) -> DomainLock:
+def _domain_lock(domain_id: int | None, source: str = "--domain-id") -> DomainLock:
     try:
         return DomainLock(domain_id)
     except DomainBusyError as exc:
-        option = f"--domain-id {domain_id}: " if domain_id is not None else ""
-        hint = (
-            "choose another one or leave --domain-id out"
-            if domain_id is not None
-            else "give one with --domain-id"
-        )
+        option = f"{_domain_named(domain_id, source)}: " if domain_id is not None else ""
+        if domain_id is None:
+            hint = "give one with --domain-id"
+        elif source == "--domain-id":
+            hint = "choose another one or leave --domain-id out"
+        else:
+            hint = "export another one, unset ROS_DOMAIN_ID for a free one, or give --domain-id"
         raise RunError(f"{option}{exc}; {hint}") from None
+
+
+def _domain_named(domain_id: int, source: str) -> str:
+    """--domain-id 7, or ROS_DOMAIN_ID=7 (the shell's): how a message names the domain asked for."""
+    return f"--domain-id {domain_id}" if source == "--domain-id" else f"{source}={domain_id} (the shell's)"
 
 
 def check_options(
@@ -438,6 +452,7 @@ def check_options(
     domain_id: int | None,
     wall_timeout: float,
     programs: dict[str, list[str]],
+    domain_source: str = "--domain-id",
 ) -> None:
     """Raise RunError naming the option at fault; touches nothing."""
     if duration is not None and not (math.isfinite(duration) and duration >= 0):
@@ -446,7 +461,7 @@ def check_options(
         raise RunError(f"--wall-timeout {wall_timeout}: needs a finite number of wall seconds above 0")
     if domain_id is not None and not 0 <= domain_id <= MAX_DOMAIN:
         raise RunError(
-            f"--domain-id {domain_id}: outside 0-{MAX_DOMAIN}, the ids ROS 2 allows "
+            f"{_domain_named(domain_id, domain_source)}: outside 0-{MAX_DOMAIN}, the ids ROS 2 allows "
             f"(0-{MAX_SAFE_DOMAIN} are clear of Linux's ephemeral ports)"
         )
     for name, program in programs.items():
