@@ -15,10 +15,14 @@ most the open chunk; the file on disk is a valid MCAP prefix without summary and
 and `metadata.yaml` is missing (it is written last, at close).
 
 `recover_bag` rebuilds such a bag, as `ros2 bag reindex` does: it reads every complete
-record of the file (stopping at the first torn or corrupt one), writes a complete MCAP
-with summary and `metadata.yaml`, verifies it, and only then removes the original (kept
-as `<file>.mcap.unfinished` until then, or for good with keep_original).  For sqlite3
-bags it rebuilds `metadata.yaml` from the committed rows of the `.db3`.
+record of the file, writes a complete MCAP with summary and `metadata.yaml`, verifies it,
+and only then removes the original (kept as `<file>.mcap.unfinished` until then, or for
+good with keep_original).  A chunk whose CRC or structure fails is skipped and reading
+resynchronises on the next intact chunk (the report counts what was skipped, by the
+chunk's message index); a torn or corrupt record with no intact chunk after it ends the
+reading (a killed writer's tail).  A bag with a footer and `metadata.yaml` is only called
+complete when every chunk's CRC holds and `metadata.yaml` parses and agrees with the file.
+For sqlite3 bags it rebuilds `metadata.yaml` from the committed rows of the `.db3`.
 """
 
 from __future__ import annotations
@@ -43,6 +47,7 @@ from rosbags.rosbag2.metadata import dump_qos_v9, parse_qos
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 OP_HEADER, OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK, OP_DATA_END = 1, 2, 3, 4, 5, 6, 15
+OP_MESSAGE_INDEX = 7
 LIBRARY = "ship_bringup (mcap python)"
 NS_PER_S = 1_000_000_000
 UNFINISHED = ".unfinished"
@@ -276,6 +281,17 @@ class ChunkedMcapBag:
 
 
 @dataclass
+class Skipped:
+    """A stretch of the file that was left out, reading going on at the next intact chunk."""
+
+    offset: int  # byte of the record that failed
+    size: int  # bytes left out, up to the next intact chunk
+    messages: int | None  # of the chunk, by its message index records (None: they cannot be read)
+    why: str
+    chunk: bool = True  # a chunk record (else another record: an index, metadata)
+
+
+@dataclass
 class RecoveryReport:
     bag: Path
     storage: str
@@ -284,10 +300,13 @@ class RecoveryReport:
     start_ns: int = 0
     end_ns: int = 0
     bytes_on_disk: int = 0
-    bytes_dropped: int = 0  # the torn or corrupt tail that was left out
+    bytes_dropped: int = 0  # the torn or corrupt tail and the skipped chunks that were left out
     stopped_at: str = ""  # why reading stopped before the end of the file, if it did
     original: Path | None = None  # the unfinished file, if kept
     seconds: float = 0.0
+    skipped: list[Skipped] = field(default_factory=list)  # corrupt records read past
+    unattributed: int = 0  # messages of intact chunks whose channel record was lost with a chunk
+    rebuilt_because: str = ""  # why a bag with a footer and metadata.yaml was not complete
 
     @property
     def total(self) -> int:
@@ -304,6 +323,27 @@ class RecoveryReport:
             + (f" ({self.stopped_at})" if self.stopped_at else "")
             + f", in {self.seconds:.2f} s"
         ]
+        if self.rebuilt_because:
+            lines.append(f"  rebuilt although it has a footer and metadata.yaml: {self.rebuilt_because}")
+        chunks = [s for s in self.skipped if s.chunk]
+        if chunks:
+            known = [s.messages for s in chunks if s.messages is not None]
+            lost = f"{sum(known)} messages" if len(known) == len(chunks) else "messages: not all known"
+            lines.append(
+                f"  skipped {len(chunks)} corrupt chunk{'s' if len(chunks) > 1 else ''} "
+                f"({lost} by their message index, {sum(s.size for s in chunks)} bytes); "
+                "every later intact chunk is kept"
+            )
+        lines += [
+            f"    at byte {s.offset}: {s.why} ({s.size} bytes"
+            + (f", {s.messages} messages)" if s.messages is not None else ")")
+            for s in self.skipped
+        ]
+        if self.unattributed:
+            lines.append(
+                f"  {self.unattributed} messages of intact chunks left out: their channel record was in a "
+                "skipped chunk"
+            )
         lines += [f"  {topic}: {n}" for topic, n in self.messages.items()]
         if self.original is not None:
             lines.append(f"  the unfinished original is kept as {self.original}")
@@ -342,25 +382,60 @@ def _is_complete_mcap(path: Path) -> bool:
     return tail.endswith(MCAP_MAGIC) and tail[0] == OP_FOOTER
 
 
+def _why_not_complete(target: Path, bag_dir: Path) -> str | None:
+    """None for a whole bag; else why not.  A footer is not enough: a flipped byte in a chunk or a
+    garbage metadata.yaml leaves it in place, and `analyze` fails on them later."""
+    scan = _scan_mcap(target.read_bytes(), target)
+    if scan.skipped:
+        first = scan.skipped[0]
+        return f"a corrupt {'chunk' if first.chunk else 'record'} at byte {first.offset}"
+    if scan.stopped:
+        return scan.stopped
+    counts: dict[str, int] = {}
+    for m in scan.messages:
+        topic = scan.channels[m.channel_id].topic
+        counts[topic] = counts.get(topic, 0) + 1
+    where = f"{bag_dir / 'metadata.yaml'}"
+    try:
+        info = yaml.safe_load((bag_dir / "metadata.yaml").read_text(encoding="utf-8"))
+        info = info["rosbag2_bagfile_information"]
+        files = list(info["relative_file_paths"])
+        total = int(info["message_count"])
+        topics = info["topics_with_message_count"]
+        listed = {t["topic_metadata"]["name"]: int(t["message_count"]) for t in topics}
+    except (OSError, UnicodeDecodeError, yaml.YAMLError, TypeError, KeyError, ValueError) as exc:
+        return f"{where}: not a rosbag2 metadata file ({type(exc).__name__}: {' '.join(str(exc).split())})"
+    if files != [target.name]:
+        return f"{where}: lists the files {files}, not {target.name}"
+    if total != len(scan.messages) or {t: n for t, n in listed.items() if n} != counts:
+        return f"{where}: says {total} messages, {target.name} holds {len(scan.messages)} (or other topics)"
+    return None
+
+
 def _recover_mcap(bag_dir: Path, unfinished: list[Path], mcaps: list[Path], keep: bool) -> RecoveryReport:
     if len(unfinished) + len(mcaps) > 1 and not (len(unfinished) == 1 and len(mcaps) <= 1):
         raise BagError(f"bag {bag_dir}: more than one MCAP file; recovery handles single-file bags")
     target = mcaps[0] if mcaps else unfinished[0].with_name(unfinished[0].name[: -len(UNFINISHED)])
+    rebuilt_because = ""
     if target.exists() and (bag_dir / "metadata.yaml").exists() and _is_complete_mcap(target):
-        report = RecoveryReport(bag_dir, "mcap", already_complete=True)
-        with open(target, "rb") as f:
-            summary = make_reader(f).get_summary()
-        if summary is not None and summary.statistics is not None:
-            for cid, n in sorted(summary.statistics.channel_message_counts.items()):
-                report.messages[summary.channels[cid].topic] = n
-        return report
+        rebuilt_because = _why_not_complete(target, bag_dir) or ""
+        if not rebuilt_because:
+            report = RecoveryReport(bag_dir, "mcap", already_complete=True)
+            with open(target, "rb") as f:
+                summary = make_reader(f).get_summary()
+            if summary is not None and summary.statistics is not None:
+                for cid, n in sorted(summary.statistics.channel_message_counts.items()):
+                    report.messages[summary.channels[cid].topic] = n
+            return report
     source = target.with_name(target.name + UNFINISHED)
     if not unfinished:  # else an earlier recovery was interrupted: its source is the original
         os.replace(target, source)  # the original is never overwritten: it moves aside first
     data = source.read_bytes()
-    report = RecoveryReport(bag_dir, "mcap", bytes_on_disk=len(data))
-    schemas, channels, messages, valid_end, report.stopped_at = _scan_mcap(data, source)
-    report.bytes_dropped = len(data) - valid_end
+    report = RecoveryReport(bag_dir, "mcap", bytes_on_disk=len(data), rebuilt_because=rebuilt_because)
+    scan = _scan_mcap(data, source)
+    schemas, channels, messages = scan.schemas, scan.channels, scan.messages
+    report.stopped_at, report.skipped, report.unattributed = scan.stopped, scan.skipped, scan.unattributed
+    report.bytes_dropped = len(data) - scan.valid_end + sum(s.size for s in scan.skipped)
 
     # topics: every channel read, in the order of their ids; counts from the messages kept
     counts: dict[int, int] = dict.fromkeys(channels, 0)
@@ -427,23 +502,134 @@ def _type_hash(msgtype: str) -> str:
         return ""
 
 
-def _scan_mcap(data: bytes, source: Path):
-    """Every schema, channel and message of the complete records of data, in file order.
+@dataclass
+class _Scan:
+    schemas: dict[int, Schema]
+    channels: dict[int, Channel]
+    messages: list[Message]
+    valid_end: int  # the end of the last record read (the file's end once DataEnd or the footer is read)
+    stopped: str  # why reading stopped before the end of the file, if it did
+    skipped: list[Skipped]
+    unattributed: int  # messages whose channel is known neither from the file's records nor its summary
 
-    Returns (schemas, channels, messages, end of the last complete record, why it stopped).
+
+def _chunk_at(data: bytes, pos: int, need_crc: bool = False) -> list | None:
+    """The records of the chunk record at pos, or None if it is not one whose structure and CRC hold.
+
+    Its own lengths (compression, records) must add up to its record length; need_crc (when
+    looking for the next chunk past a corrupt one) also refuses a chunk without a CRC, so
+    that no stretch of message bytes is taken for a chunk.
+    """
+    n = len(data)
+    if pos + 9 + 40 > n or data[pos] != OP_CHUNK:
+        return None
+    (length,) = struct.unpack_from("<Q", data, pos + 1)
+    end = pos + 9 + length
+    if end > n:
+        return None
+    start_ns, end_ns, size, crc, name_length = struct.unpack_from("<QQQII", data, pos + 9)
+    q = pos + 9 + 32 + name_length
+    if q + 8 > end or (need_crc and crc == 0):
+        return None
+    (records_length,) = struct.unpack_from("<Q", data, q)
+    if q + 8 + records_length != end:
+        return None
+    try:
+        compression = data[pos + 41 : pos + 41 + name_length].decode()
+        chunk = Chunk(
+            compression=compression,
+            data=data[q + 8 : end],
+            message_end_time=end_ns,
+            message_start_time=start_ns,
+            uncompressed_crc=crc,
+            uncompressed_size=size,
+        )
+        return breakup_chunk(chunk, validate_crc=True)
+    except Exception:  # a CRC mismatch, a record that does not parse, an unknown compression
+        return None
+
+
+def _chunk_fault(data: bytes, pos: int) -> str:
+    """Why the chunk record at pos does not read, in words."""
+    n = len(data)
+    (length,) = struct.unpack_from("<Q", data, pos + 1)
+    if pos + 9 + length > n:
+        return f"its record length {length} goes past the end of the file"
+    try:
+        stream = StreamReader(io.BytesIO(data[pos : pos + 9 + length]), skip_magic=True, emit_chunks=True)
+        record = next(stream.records)
+        breakup_chunk(record, validate_crc=True)
+    except Exception as exc:
+        return f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+    return "its lengths do not add up to its record length"
+
+
+def _next_chunk(data: bytes, start: int) -> int | None:
+    """The offset of the next intact chunk record (structure and CRC) from start on, if any."""
+    pos = data.find(bytes([OP_CHUNK]), start)
+    while pos != -1:
+        if _chunk_at(data, pos, need_crc=True) is not None:
+            return pos
+        pos = data.find(bytes([OP_CHUNK]), pos + 1)
+    return None
+
+
+def _indexed_messages(data: bytes, pos: int, limit: int) -> int | None:
+    """The messages of the (corrupt) chunk at pos by the message index records after it, None if
+    they cannot be read: its own lengths (they may be what is corrupt) must lead to them and
+    they must end at limit, the next intact chunk."""
+    if pos + 9 + 32 > limit:
+        return None
+    (name_length,) = struct.unpack_from("<I", data, pos + 9 + 28)
+    q = pos + 9 + 32 + name_length
+    if q + 8 > limit:
+        return None
+    (records_length,) = struct.unpack_from("<Q", data, q)
+    p, count = q + 8 + records_length, 0
+    while p + 9 + 6 <= limit and data[p] == OP_MESSAGE_INDEX:
+        (length,) = struct.unpack_from("<Q", data, p + 1)
+        (entries,) = struct.unpack_from("<I", data, p + 9 + 2)
+        count += entries // 16
+        p += 9 + length
+    return count if p == limit else None
+
+
+def _summary_of(data: bytes):
+    """The summary section of a file with a footer (its schemas and channels), else None."""
+    if not (data.endswith(MCAP_MAGIC) and len(data) >= 8 + 37 and data[-37] == OP_FOOTER):
+        return None
+    try:
+        return make_reader(io.BytesIO(data)).get_summary()
+    except Exception:  # a corrupt summary: recovery goes on with what the data section holds
+        return None
+
+
+def _scan_mcap(data: bytes, source: Path) -> _Scan:
+    """Every schema, channel and message of the intact records of data, in file order.
+
+    A corrupt record (a chunk whose CRC or structure fails) is skipped when an intact chunk
+    follows it: reading resynchronises on the next chunk's opcode.  A corrupt or torn record
+    with no intact chunk after it ends the reading (the tail of a killed writer).  Channels
+    and schemas whose records were in a skipped chunk come from the file's summary, if it has
+    one.
     """
     if not data.startswith(MCAP_MAGIC):
         raise BagError(f"bag file {source}: not an MCAP file (no magic at its start)")
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
+    summary = _summary_of(data)
+    if summary is not None:
+        schemas |= summary.schemas
+        channels |= summary.channels
     messages: list[Message] = []
+    skipped: list[Skipped] = []
+    unattributed = 0
     pos = valid_end = len(MCAP_MAGIC)
     stopped = ""
     first = True
     while True:
         if pos == len(data):
-            stopped = "" if valid_end == len(data) else stopped
-            stopped = stopped or "the file ends without summary and footer"
+            stopped = "the file ends without summary and footer"
             break
         if pos + 9 > len(data):
             stopped = f"torn record header at byte {pos}"
@@ -451,29 +637,51 @@ def _scan_mcap(data: bytes, source: Path):
         opcode = data[pos]
         (length,) = struct.unpack_from("<Q", data, pos + 1)
         end = pos + 9 + length
-        if end > len(data):
-            stopped = f"torn record (opcode 0x{opcode:02x}) at byte {pos}"
-            break
         if first and opcode != OP_HEADER:
             raise BagError(f"bag file {source}: the first record is not an MCAP header")
         first = False
-        try:
-            records = StreamReader(io.BytesIO(data[pos:end]), skip_magic=True, emit_chunks=True).records
+        record = None
+        inner = None
+        fault = ""
+        if opcode == OP_CHUNK:
+            inner = _chunk_at(data, pos)
+            if inner is None:
+                fault = _chunk_fault(data, pos)
+        elif end > len(data):
+            fault = "torn"
+        else:
             try:
-                record = next(records)
-            except EndOfFile:  # a record type the reader skips (none of ours)
-                record = None
-            inner = breakup_chunk(record, validate_crc=True) if isinstance(record, Chunk) else [record]
-        except Exception as exc:  # a corrupt record: everything from it on is dropped
-            stopped = f"corrupt record (opcode 0x{opcode:02x}) at byte {pos}: {type(exc).__name__}: {exc}"
-            break
+                records = StreamReader(io.BytesIO(data[pos:end]), skip_magic=True, emit_chunks=True).records
+                try:
+                    record = next(records)
+                except EndOfFile:  # a record type the reader skips (none of ours)
+                    record = None
+                inner = [record]
+            except Exception as exc:
+                fault = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+        if inner is None:
+            resume = _next_chunk(data, pos + 1)
+            if resume is None:  # nothing intact after it: the torn or corrupt tail is dropped
+                kind = "torn" if end > len(data) else "corrupt"
+                stopped = f"{kind} record (opcode 0x{opcode:02x}) at byte {pos}" + (
+                    f": {fault}" if kind == "corrupt" else ""
+                )
+                break
+            chunk = opcode == OP_CHUNK
+            count = _indexed_messages(data, pos, resume) if chunk else 0
+            skipped.append(Skipped(pos, resume - pos, count, fault or "corrupt", chunk))
+            pos = valid_end = resume
+            continue
         for r in inner:
             if isinstance(r, Schema):
                 schemas[r.id] = r
             elif isinstance(r, Channel):
                 channels[r.id] = r
-            elif isinstance(r, Message) and r.channel_id in channels:
-                messages.append(r)
+            elif isinstance(r, Message):
+                if r.channel_id in channels:
+                    messages.append(r)
+                else:
+                    unattributed += 1
         pos = valid_end = end
         if isinstance(record, (DataEnd, Footer)):  # the data section is whole: the rest is summary
             valid_end = len(data)
@@ -483,7 +691,7 @@ def _scan_mcap(data: bytes, source: Path):
     if missing:
         raise BagError(f"bag file {source}: channels refer to schema(s) {sorted(missing)} that are not in it")
     messages.sort(key=lambda m: m.log_time)  # chunks in file order, stable within a stamp
-    return schemas, channels, messages, valid_end, stopped
+    return _Scan(schemas, channels, messages, valid_end, stopped, skipped, unattributed)
 
 
 def _verify(path: Path, expected: int, bag_dir: Path) -> None:
