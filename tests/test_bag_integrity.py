@@ -21,6 +21,7 @@ from mcap.reader import make_reader
 from mcap.records import Chunk, Message
 from mcap.stream_reader import StreamReader, breakup_chunk
 from rosbags.highlevel import AnyReader
+from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
 VENV_BIN = Path(sys.executable).parent
@@ -177,3 +178,53 @@ def test_an_intact_bag_is_still_complete(real_bag, tmp_path):
     done = ship_sim("recover", str(bag))
     assert done.returncode == 0 and "already complete" in done.stdout, done.stdout + done.stderr
     assert mcap_file.read_bytes() == before
+
+
+# ---- issue 21, item 3: analyze of a bag without an optional topic
+
+
+def copy_without(source: Path, target: Path, drop: set[str]) -> None:
+    """The bag's messages minus the topics in drop, written with rosbags' writer (version 9, MCAP)."""
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    with (
+        AnyReader([source], default_typestore=typestore) as reader,
+        Writer(target, version=9, storage_plugin=StoragePlugin.MCAP) as writer,
+    ):
+        connections = {
+            c.id: writer.add_connection(c.topic, c.msgtype, typestore=typestore)
+            for c in reader.connections
+            if c.topic not in drop
+        }
+        kept = [c for c in reader.connections if c.id in connections]
+        for connection, t, raw in reader.messages(connections=kept):
+            writer.write(connections[connection.id], t, raw)
+
+
+OPTIONAL = [
+    "/diagnostics",
+    "/ship/control/wrench",
+    "/ship/control/analysis",
+    "/ship/disturbance/wrench",
+    "/ship/disturbance/analysis",
+]
+
+
+@pytest.mark.parametrize("drop", [*OPTIONAL, "all of them"])
+def test_analyze_a_bag_without_an_optional_topic(real_bag, tmp_path, drop):
+    dropped = set(OPTIONAL) if drop == "all of them" else {drop}
+    bag = tmp_path / "bag"
+    copy_without(real_bag, bag, dropped)
+    done = ship_sim("analyze", str(bag), "--out", str(tmp_path / "analysis"))
+    assert done.returncode == 0 and "Traceback" not in done.stderr, done.stderr
+    assert (tmp_path / "analysis" / "metrics.json").exists()
+
+
+def test_analyze_a_bag_without_odometry_is_one_line(real_bag, tmp_path):
+    bag = tmp_path / "bag"
+    with AnyReader([real_bag]) as reader:
+        every = {c.topic for c in reader.connections}
+    copy_without(real_bag, bag, every - {"/clock"})  # nothing analyze reads is left
+    done = ship_sim("analyze", str(bag), "--out", str(tmp_path / "analysis"))
+    assert done.returncode == 2, done.stderr
+    line = f"ship-sim analyze: cannot read bag {bag}: bag {bag}: no odometry recorded"
+    assert done.stderr.strip().splitlines() == [line]

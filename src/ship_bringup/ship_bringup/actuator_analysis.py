@@ -58,7 +58,7 @@ def read_actuators(bag: Path, actuators: ActuatorSet, namespace: str = "/ship") 
     labels: list[str] = []
     with AnyReader([Path(bag)], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
         wanted = [c for c in reader.connections if c.topic in (delivered_topic, actuation_topic)]
-        if not any(c.topic == delivered_topic for c in wanted):
+        if not any(c.topic == delivered_topic for c in wanted):  # also never connections=[] (all)
             return None
         seen: set[tuple[str, int]] = set()
         for connection, _, raw in reader.messages(connections=wanted):
@@ -140,6 +140,8 @@ def actuator_file_of(bag: Path) -> str | None:
     """The actuator file the controller named on /diagnostics (actuation.actuator_file), if any."""
     with AnyReader([Path(bag)], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
         wanted = [c for c in reader.connections if c.topic == "/diagnostics"]
+        if not wanted:  # rosbags reads EVERY message for connections=[]
+            return None
         for connection, _, raw in reader.messages(connections=wanted):
             for status in reader.deserialize(raw, connection.msgtype).status:
                 for kv in status.values:

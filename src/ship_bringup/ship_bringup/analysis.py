@@ -129,7 +129,8 @@ def read_bag(bag: Path, name: str | None = None, max_abs_wrench: float = MAX_ABS
             if c.topic.endswith(("/odom", "wrench", "constraint_errors", ANALYSIS_SUFFIX))
             or c.topic == "/diagnostics"
         ]
-        for connection, _, raw in reader.messages(connections=wanted):
+        # rosbags reads EVERY message for connections=[]: a bag with none of these topics reads none
+        for connection, _, raw in reader.messages(connections=wanted) if wanted else ():
             msg = reader.deserialize(raw, connection.msgtype)
             topic = connection.topic
             if topic == "/diagnostics":
