@@ -53,6 +53,13 @@ KINDS = ("uniform", "normal", "choice", "integers", "grid")
 SAMPLINGS = ("lhs", "random")
 TOP_KEYS = {"base", "samples", "seed", "duration", "sampling", "pass", "parameters", "description"}
 MAX_SAMPLES = 10_000_000
+# Rows (samples x grid points) a sweep may have unless --max-rows says more: its design is built
+# in memory and written to design.json before any sample runs (about 0.4 kB and 1 kB a row), so
+# a mistyped size (samples: 10000000, or a grid of a million points) would take gigabytes.
+MAX_ROWS = 100_000
+# A normal whose [low, high] holds less of its mass than this puts every sample at a bound
+# (its CDF is flat there in floating point): such a distribution is refused.
+MIN_NORMAL_MASS = 1e-9
 
 
 class SweepError(ValueError):
@@ -158,6 +165,15 @@ def parse_distribution(where: str, parameter: str, spec) -> Distribution:
             raise SweepError(f"{here}: std {std} must be positive")
         if not low < high:
             raise SweepError(f"{here}: low {low} must be below high {high}")
+        from scipy.stats import norm
+
+        # the mass design() draws from (the same CDF): none means every sample clipped to a bound
+        mass = float(norm.cdf((high - mean) / std) - norm.cdf((low - mean) / std))
+        if not mass > MIN_NORMAL_MASS:
+            raise SweepError(
+                f"{here}: [low, high] = [{low}, {high}] holds {mass:.3g} of the normal's mass (mean {mean}, "
+                f"std {std}): every sample would sit at a bound; put the mean nearer or widen the bounds"
+            )
         return Distribution(parameter, kind, low=low, high=high, mean=mean, std=std)
     weights = None
     if kind == "choice" and isinstance(args, dict):
@@ -183,8 +199,13 @@ def parse_distribution(where: str, parameter: str, spec) -> Distribution:
     return Distribution(parameter, kind, values=tuple(args), weights=weights)
 
 
-def load_sweep(path: Path | str, samples: int | None = None, check: bool = True) -> Sweep:
-    """Read, check and (check=True) validate a sweep file against its base scenario's nodes."""
+def load_sweep(
+    path: Path | str, samples: int | None = None, check: bool = True, max_rows: int | None = MAX_ROWS
+) -> Sweep:
+    """Read, check and (check=True) validate a sweep file against its base scenario's nodes.
+
+    max_rows: refuse more rows (samples x grid points) than this; None: no limit (a resumed
+    sweep, whose design exists already)."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -193,10 +214,17 @@ def load_sweep(path: Path | str, samples: int | None = None, check: bool = True)
         raise SweepError(f"sweep {path}: cannot read it: {exc.strerror}") from exc
     except (UnicodeDecodeError, yaml.YAMLError) as exc:
         raise SweepError(f"sweep {path}: not valid YAML: {' '.join(str(exc).split())}") from exc
-    return parse_sweep(path, text, data, samples, check)
+    return parse_sweep(path, text, data, samples, check, max_rows)
 
 
-def parse_sweep(path: Path, text: str, data, samples: int | None = None, check: bool = True) -> Sweep:
+def parse_sweep(
+    path: Path,
+    text: str,
+    data,
+    samples: int | None = None,
+    check: bool = True,
+    max_rows: int | None = MAX_ROWS,
+) -> Sweep:
     where = f"sweep {path}"
     if not isinstance(data, dict):
         raise SweepError(f"{where}: must be a mapping with base, samples, seed and parameters")
@@ -222,7 +250,7 @@ def parse_sweep(path: Path, text: str, data, samples: int | None = None, check: 
         raise SweepError(f"{where}: samples: {count} is not in 1-{MAX_SAMPLES}")
     seed = _number(f"{where}: seed", data.get("seed", 0), integer=True)
     if not 0 <= seed < 2**63:
-        raise SweepError(f"{where}: seed: {seed} must be >= 0")
+        raise SweepError(f"{where}: seed: {seed} is not in 0-{2**63 - 1}")
     sampling = data.get("sampling", "lhs")
     if sampling not in SAMPLINGS:
         raise SweepError(f"{where}: sampling: '{sampling}' is not one of {', '.join(SAMPLINGS)}")
@@ -253,6 +281,14 @@ def parse_sweep(path: Path, text: str, data, samples: int | None = None, check: 
         if node not in base.parameters:
             raise SweepError(f"{where}: parameter '{parameter}': the base scenario {base.path} has no {node}")
         distributions.append(parse_distribution(where, parameter, spec))
+    points = math.prod(len(d.values) for d in distributions if d.kind == "grid")
+    rows = count * points
+    if max_rows is not None and rows > max_rows:  # refused before design() allocates them
+        size = f"{count} samples x {points} grid points = {rows} rows" if points > 1 else f"{rows} rows"
+        raise SweepError(
+            f"{where}: {size} is beyond the limit of {max_rows} rows a sweep may have (its design is held "
+            f"in memory and in design.json): --max-rows {rows} allows it"
+        )
     sweep = Sweep(path, text, base, count, seed, sampling, duration, distributions, pass_metric, pass_max)
     if check:
         sweep.declared = declarations(sweep)

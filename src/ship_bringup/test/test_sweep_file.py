@@ -47,6 +47,21 @@ def sweep_of(tmp_path: Path, text: str, samples: int | None = None):
             "base: plant_only\nparameters: {controller.compensation.k: {uniform: [1, 2]}}\n",
             "has no controller",
         ),
+        # issue 21: no mass inside the bounds would put every sample at a bound
+        (
+            BASE + "parameters: {plant.x: {normal: {mean: 40, std: 1, low: 0, high: 0.5}}}\n",
+            "parameter 'plant.x': normal: [low, high] = [0.0, 0.5] holds 0 of the normal's mass",
+        ),
+        (BASE + f"seed: {2**64}\nparameters: {{plant.x: {{uniform: [0, 1]}}}}\n", f"is not in 0-{2**63 - 1}"),
+        # issue 21: sizes beyond MAX_ROWS, refused before the design is drawn
+        (
+            BASE + "samples: 100001\nparameters: {plant.x: {uniform: [0, 1]}}\n",
+            "100001 rows is beyond the limit of 100000 rows",
+        ),
+        (
+            BASE + "samples: 50001\nparameters: {plant.x: {uniform: [0, 1]}, plant.y: {grid: [1, 2]}}\n",
+            "50001 samples x 2 grid points = 100002 rows is beyond the limit of 100000 rows",
+        ),
     ],
 )
 def test_bad_sweep_files_are_refused_naming_the_fault(tmp_path, text, fault):
@@ -125,3 +140,13 @@ def test_a_sample_is_the_base_scenario_with_its_values_written_in(tmp_path):
     assert p["controller"]["compensation"]["k"] == sample["parameters"]["controller.compensation.k"]
     assert p["disturbance"]["seed"] == sample["seed"]
     assert set(scenario.nodes) == set(sweep.base.nodes)
+
+
+def test_max_rows_lifts_the_size_limit_and_a_normal_with_some_mass_is_drawn(tmp_path):
+    text = BASE + "samples: 100001\nparameters: {plant.x: {normal: {mean: 4, std: 1, low: 0, high: 0.5}}}\n"
+    path = tmp_path / "s.yaml"
+    path.write_text(text)
+    sweep = parse_sweep(path, text, yaml.safe_load(text), None, check=False, max_rows=100001)
+    assert sweep.samples == 100001  # 3.5 std below the mean: 2e-4 of the mass, a fine truncated normal
+    values = np.array([s["parameters"]["plant.x"] for s in design(sweep)[:1000]])
+    assert values.min() >= 0.0 and values.max() <= 0.5 and len(np.unique(values)) == 1000
