@@ -7,7 +7,7 @@
   ship-sim recover BAG [--keep-original]
   ship-sim list
   ship-sim sweep SWEEP.yaml --out DIR [--samples N] [--scheduler ADDRESS] [--workers K]
-                 [--chunk C] [--no-batch] [--all-figures]
+                 [--chunk C] [--no-batch] [--all-figures] [--flush-s S] [--max-rows N]
   ship-sim sweep DIR --resume | --replay K
 SCENARIO is a params file or the name of a packaged one (ship-sim list).
 

@@ -7,6 +7,7 @@ The output folder::
     DIR/design.json           every sample: index, draw, seed, parameters (the plan, fixed at the start)
     DIR/results/part-*.parquet  the rows, one file per flush (written to a temporary name, then renamed)
     DIR/summary.json, DIR/figures/   from sweep_report, once every sample has its row
+    DIR/.sweep.lock           flock'ed by the one process writing DIR (a run or a resume; Claim)
 
 Tasks: `chunk` samples per Dask task (default: two tasks per worker thread, at most MAX_CHUNK
 samples), stepped together along a batch axis (sweep_engine.simulate_batch, the default) or,
@@ -14,7 +15,12 @@ without `batch`, run one after another.  The client gathers
 results as they complete and flushes them at least every `flush_s` seconds (default 2 s)
 as a new part file; a part is complete or absent (os.replace), so a kill -9 of the sweep
 loses at most the rows of the last `flush_s` and of the tasks in flight.  `--resume` reads
-design.json and every part, and submits only the samples without a row.
+design.json and every part, and submits only the samples without a row.  Rows are keyed by
+the sample's index: a sample's first row is its row (read_rows), and none is written twice.
+
+A new sweep writes DIR only once everything is checked (the file, its size against
+--max-rows, the design, the pass metric, --flush-s) and its cluster or --scheduler is
+connected: a refusal leaves --out as it was.
 """
 
 from __future__ import annotations
@@ -29,9 +35,12 @@ import threading
 import time
 from pathlib import Path
 
-from .sweep import Sweep, SweepError, design, load_sweep, sample_overrides
+from .sweep import MAX_ROWS, Sweep, SweepError, design, load_sweep, sample_overrides
 
 RESULTS = "results"
+CLAIM = ".sweep.lock"  # held (flock) by the one process writing DIR: a run or a resume
+PROBE_STEPS = 5  # plant steps of each probe sample that names the metric columns (check_pass_metric)
+MAX_PROBES = 16
 
 
 def _watch_parent(parent_pid: int) -> None:
@@ -85,7 +94,7 @@ def read_rows(out: Path) -> list[dict]:
     if not parts:
         return []
     table = pa.concat_tables([pq.read_table(p) for p in parts], promote_options="default")
-    rows = table.to_pylist()
+    rows = list({r["index"]: r for r in reversed(table.to_pylist())}.values())  # the first row of a sample
     rows.sort(key=lambda r: r["index"])
     return rows
 
@@ -97,8 +106,11 @@ def read_table(out: Path):
     parts = sorted((out / RESULTS).glob("part-*.parquet"))
     if not parts:
         return None
+    import numpy as np
+
     table = pa.concat_tables([pq.read_table(p) for p in parts], promote_options="default")
-    return table.sort_by("index")
+    _, first = np.unique(table.column("index").to_numpy(), return_index=True)  # a sample's first row
+    return table.take(np.sort(first)).sort_by("index")
 
 
 def write_part(out: Path, rows: list[dict]) -> Path:
@@ -122,32 +134,52 @@ def write_part(out: Path, rows: list[dict]) -> Path:
     return path
 
 
-def prepare(
-    sweep_file: Path | None, out: Path, samples: int | None, resume: bool
+def plan_sweep(
+    sweep_file: Path | None, out: Path, samples: int | None, resume: bool, max_rows: int | None = MAX_ROWS
 ) -> tuple[Sweep, list[dict]]:
-    """(the sweep, its design), creating or checking DIR; SweepError before anything runs."""
+    """(the sweep, its design), nothing written; SweepError before anything runs.
+
+    A new sweep: its file checked, its design drawn, its pass metric checked, --out new or
+    empty.  A resumed one (call it holding the claim on out): what DIR holds."""
     if resume:
-        if not (out / "sweep.yaml").exists() or not (out / "design.json").exists():
-            raise SweepError(f"--resume: {out} holds no sweep (no sweep.yaml and design.json)")
-        saved = json.loads((out / "design.json").read_text())
+        saved = _saved_design(out, "--resume")
         if sweep_file is not None and Path(sweep_file).read_text(encoding="utf-8") != (
             out / "sweep.yaml"
         ).read_text(encoding="utf-8"):
             raise SweepError(f"--resume: {sweep_file} is not the sweep file {out} was started with")
         if samples is not None and samples != saved["samples"]:
             raise SweepError(f"--resume: {out} was started with --samples {saved['samples']}, not {samples}")
-        sweep = load_sweep(out / "sweep.yaml", saved["samples"], check=False)
+        # its size was accepted when it started (perhaps with --max-rows): no limit now
+        sweep = load_sweep(out / "sweep.yaml", saved["samples"], check=False, max_rows=None)
         sweep.base = _saved_base(out, sweep)
         return sweep, saved["design"]
     if sweep_file is None:
         raise SweepError("give a sweep file")
-    sweep = load_sweep(sweep_file, samples)
+    sweep = load_sweep(sweep_file, samples, max_rows=max_rows)
     plan = design(sweep)
+    check_pass_metric(sweep, plan)
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise SweepError(
             f"--out {out} exists and is not empty (a sweep never touches an earlier one; --resume?)"
         )
-    out.mkdir(parents=True, exist_ok=True)
+    return sweep, plan
+
+
+def _saved_design(out: Path, option: str) -> dict:
+    """DIR/design.json; SweepError (one line) for a folder that holds no sweep."""
+    if not (out / "sweep.yaml").is_file() or not (out / "design.json").is_file():
+        raise SweepError(f"{option}: {out} holds no sweep (no sweep.yaml and design.json)")
+    try:
+        saved = json.loads((out / "design.json").read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise SweepError(f"{option}: {out / 'design.json'} is not a sweep's design ({exc})") from None
+    if not isinstance(saved, dict) or not {"design", "samples", "duration"} <= set(saved):
+        raise SweepError(f"{option}: {out / 'design.json'} is not a sweep's design (no design, samples)")
+    return saved
+
+
+def write_plan(out: Path, sweep: Sweep, plan: list[dict]) -> None:
+    """DIR/sweep.yaml, base.yaml and design.json of a new sweep (call it holding the claim on out)."""
     (out / "sweep.yaml").write_text(sweep.text, encoding="utf-8")
     shutil.copyfile(sweep.base.path, out / "base.yaml")
     record = {
@@ -161,7 +193,95 @@ def prepare(
     tmp = out / ".design.json.tmp"
     tmp.write_text(json.dumps(record) + "\n")
     os.replace(tmp, out / "design.json")
-    return sweep, plan
+
+
+class Claim:
+    """The claim of one process on a sweep's folder: an flock on DIR/.sweep.lock, which the
+    kernel drops when the process ends, even by kill -9.  A run creates the file (O_EXCL:
+    of two runs started at once with the same --out, one gets it); a resume opens it.  So a
+    --resume while the sweep (or another resume) still runs is refused, and no two
+    processes append rows to one folder."""
+
+    def __init__(self, out: Path, new: bool) -> None:
+        import fcntl
+
+        self.path = out / CLAIM
+        try:
+            if new:
+                out.mkdir(parents=True, exist_ok=True)
+                self.fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_RDWR, 0o644)
+            else:  # a sweep started before the claim existed has no file yet
+                self.fd = os.open(self.path, os.O_CREAT | os.O_RDWR, 0o644)
+        except FileExistsError:
+            raise SweepError(f"--out {out}: another sweep started writing it; choose a new folder") from None
+        except OSError as exc:
+            raise SweepError(f"--out {out}: cannot claim it: {exc.strerror}") from None
+        try:
+            fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.read(self.fd, 64).decode(errors="replace").strip() or "?"
+            os.close(self.fd)
+            option = "--out" if new else "--resume"
+            raise SweepError(
+                f"{option}: another sweep (pid {holder}) is still writing {out}; "
+                "resume it once that one has ended"
+            ) from None
+        os.ftruncate(self.fd, 0)
+        os.write(self.fd, f"{os.getpid()}\n".encode())
+
+    def release(self) -> None:
+        if self.fd is not None:
+            os.close(self.fd)  # the flock goes with it; the file stays for the next resume
+            self.fd = None
+
+
+def connect(scheduler: str):
+    """A Client of a running Dask scheduler; SweepError (one line) when it is not there or no address.
+
+    The wait is distributed.comm.timeouts.connect (30 s unless configured, e.g. by
+    DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT)."""
+    from distributed import Client
+
+    try:
+        return Client(scheduler)
+    except (OSError, ValueError, TypeError) as exc:  # a refused or timed-out connection, a bad address
+        raise SweepError(f"--scheduler {scheduler}: cannot connect: {' '.join(str(exc).split())}") from None
+
+
+def check_pass_metric(sweep: Sweep, plan: list[dict]) -> None:
+    """SweepError listing the valid ones when the pass criterion names no metric of the rows.
+
+    The metric columns depend on the base scenario (its constraints, a path, the wrenches):
+    they are taken from a few samples of the design (one per combination of choice and grid
+    values, at most MAX_PROBES) run PROBE_STEPS plant steps in-process (about 0.15 s each)."""
+    if sweep.pass_metric is None:
+        return
+    from .sweep_engine import run_sample
+
+    discrete = [d.parameter for d in sweep.parameters if d.kind in ("choice", "grid")]
+    probes: dict[tuple, dict] = {}
+    for s in plan:
+        probes.setdefault(tuple(repr(s["parameters"][p]) for p in discrete), s)
+        if len(probes) >= MAX_PROBES:
+            break
+    dt = float(sweep.base.parameters["plant"].get("dt", 0.01))
+    base_text = sweep.base.path.read_text(encoding="utf-8")
+    tasks = tasks_of(sweep.text, base_text, sweep.base.nodes, list(probes.values()), PROBE_STEPS * dt)
+    names: set[str] = set()
+    for task in tasks:
+        names |= {k[len("metric.") :] for k in run_sample(task) if k.startswith("metric.")}
+    metric = sweep.pass_metric.removeprefix("metric.")
+    if names and metric not in names:  # no names: the probes failed, and so will the samples' rows say
+        raise SweepError(
+            f"sweep {sweep.path}: pass: metric '{sweep.pass_metric}' is not a metric of this sweep's rows "
+            f"(one of: {', '.join(sorted(names))})"
+        )
+
+
+def check_flush_s(flush_s: float) -> None:
+    # NaN and inf would hold every row until the end (a kill -9 then loses them all)
+    if not (math.isfinite(flush_s) and flush_s >= 0):
+        raise SweepError(f"--flush-s {flush_s:g}: must be a finite number of seconds >= 0")
 
 
 def _saved_base(out: Path, sweep: Sweep | None = None):
@@ -230,67 +350,100 @@ def run_sweep(
     progress: bool = True,
     batch: bool = True,
     all_figures: bool = False,
+    max_rows: int | None = MAX_ROWS,
 ) -> dict:
     """Run (or resume) a sweep into out; returns summary.json's content.
 
     chunk None: auto_chunk of the samples to run over the cluster's worker threads; all_figures:
-    also a figure of every metric against the parameters (sweep_report.plot's every_metric).
+    also a figure of every metric against the parameters (sweep_report.plot's every_metric);
+    max_rows: the largest design a new sweep may have (samples x grid points), None: any.
+    Every refusal (SweepError) comes before --out is written: a new sweep writes its folder
+    only once its design is checked and its cluster (or --scheduler) is connected.
     """
-    from distributed import Client, LocalCluster, as_completed
-
     from .sweep_report import write_report
 
-    sweep, plan = prepare(sweep_file, out, samples, resume)
-    # parts a kill -9 left as temporaries are not results
-    for tmp in (out / RESULTS).glob(".part-*.tmp") if (out / RESULTS).exists() else []:
-        tmp.unlink()
-    done = {r["index"] for r in read_rows(out)} if resume else set()
-    todo = [s for s in plan if s["index"] not in done]
-    base_text = (out / "base.yaml").read_text(encoding="utf-8")
-    tasks = tasks_of(sweep.text, base_text, sweep.base.nodes, todo, sweep.duration)
-    meter = Progress(len(plan), len(done)) if progress else None
-    start = time.monotonic()
-    cluster = None
-    if tasks:
-        if scheduler:
-            client = Client(scheduler, timeout=30)
-            parent = None
+    check_flush_s(flush_s)
+    claim = None
+    try:
+        if resume:
+            _saved_design(out, "--resume")  # a folder that holds no sweep gets no claim file
+            claim = Claim(out, new=False)  # before its rows are read: no one else adds any
+            sweep, plan = plan_sweep(sweep_file, out, samples, resume=True)
         else:
-            cluster = LocalCluster(
-                n_workers=workers,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=":0",
-                silence_logs=40,
-                memory_limit=0,
-            )
-            client = Client(cluster)
-            parent = os.getpid()
+            sweep, plan = plan_sweep(sweep_file, out, samples, resume=False, max_rows=max_rows)
+        done = {r["index"] for r in read_rows(out)} if resume else set()
+        todo = [s for s in plan if s["index"] not in done]
+        client, cluster = _client(scheduler, workers) if todo else (None, None)
         try:
-            if chunk is None:
-                chunk = auto_chunk(len(tasks), sum(client.nthreads().values()) or workers)
-            chunks = [tasks[i : i + chunk] for i in range(0, len(tasks), chunk)]
-            futures = [client.submit(run_tasks, c, parent, batch, pure=False) for c in chunks]
-            buffer: list[dict] = []
-            last_flush = time.monotonic()
-            for future in as_completed(futures):
-                rows = future.result()
-                future.release()
-                buffer += rows
-                if meter is not None:
-                    meter.update(len(rows), sum(bool(r["diverged"]) for r in rows))
-                if time.monotonic() - last_flush >= flush_s:
-                    write_part(out, buffer)
-                    buffer, last_flush = [], time.monotonic()
-            if buffer:
-                write_part(out, buffer)
+            if not resume:
+                claim = Claim(out, new=True)
+                write_plan(out, sweep, plan)
+            # parts a kill -9 left as temporaries are not results
+            for tmp in (out / RESULTS).glob(".part-*.tmp") if (out / RESULTS).exists() else []:
+                tmp.unlink()
+            base_text = (out / "base.yaml").read_text(encoding="utf-8")
+            tasks = tasks_of(sweep.text, base_text, sweep.base.nodes, todo, sweep.duration)
+            meter = Progress(len(plan), len(done)) if progress else None
+            start = time.monotonic()
+            if tasks:
+                parent = None if scheduler else os.getpid()
+                _run_tasks(client, parent, tasks, out, done, chunk, workers, batch, flush_s, meter)
         finally:
-            client.close()
+            if client is not None:
+                client.close()
             if cluster is not None:
                 cluster.close()
-    if meter is not None:
-        meter.close()
-    return write_report(sweep, out, plan, wall_s=time.monotonic() - start, every_metric=all_figures)
+        if meter is not None:
+            meter.close()
+        return write_report(sweep, out, plan, wall_s=time.monotonic() - start, every_metric=all_figures)
+    finally:
+        if claim is not None:
+            claim.release()
+
+
+def _client(scheduler: str | None, workers: int):
+    """(client, the LocalCluster or None): a running scheduler's, else an embedded LocalCluster."""
+    if scheduler:
+        return connect(scheduler), None
+    from distributed import Client, LocalCluster
+
+    cluster = LocalCluster(
+        n_workers=workers,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=":0",
+        silence_logs=40,
+        memory_limit=0,
+    )
+    return Client(cluster), cluster
+
+
+def _run_tasks(client, parent, tasks, out, done, chunk, workers, batch, flush_s, meter) -> None:
+    """Submit the tasks in chunks, write their rows as they come: at least every flush_s, one row
+    per sample (a chunk Dask ran twice, after a lost worker, gives its rows once)."""
+    from distributed import as_completed
+
+    if chunk is None:
+        chunk = auto_chunk(len(tasks), sum(client.nthreads().values()) or workers)
+    chunks = [tasks[i : i + chunk] for i in range(0, len(tasks), chunk)]
+    futures = [client.submit(run_tasks, c, parent, batch, pure=False) for c in chunks]
+    written = set(done)
+    buffer: list[dict] = []
+    last_flush = time.monotonic()
+    for future in as_completed(futures):
+        rows = future.result()
+        future.release()
+        rows = [r for r in rows if r["index"] not in written]
+        written |= {r["index"] for r in rows}
+        buffer += rows
+        if meter is not None:
+            meter.update(len(rows), sum(bool(r["diverged"]) for r in rows))
+        if time.monotonic() - last_flush >= flush_s:
+            if buffer:
+                write_part(out, buffer)
+            buffer, last_flush = [], time.monotonic()
+    if buffer:
+        write_part(out, buffer)
 
 
 # ---- replay: one sample over DDS ----------------------------------------------------------
@@ -306,7 +459,7 @@ def replay(out: Path, index: int, tolerance: float = 1e-9, wall_timeout: float =
     from .sweep import write_sample_scenario
     from .sweep_engine import flat_metrics
 
-    saved = json.loads((out / "design.json").read_text())
+    saved = _saved_design(out, f"--replay {index}")
     plan = {s["index"]: s for s in saved["design"]}
     if index not in plan:
         raise SweepError(f"--replay {index}: no such sample in {out} (0-{len(plan) - 1})")
@@ -398,6 +551,13 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--flush-s", type=float, default=2.0, help="write finished rows at least this often, s (default 2)"
     )
+    p.add_argument(
+        "--max-rows",
+        type=int,
+        default=MAX_ROWS,
+        help=f"refuse a sweep of more rows (samples x grid points) than this (default {MAX_ROWS:,}): its "
+        "design is held in memory and written to design.json before the first sample",
+    )
     p.add_argument("--replay", type=int, metavar="K", help="run sample K over the DDS graph and compare")
     p.add_argument("--no-progress", action="store_true", help="no progress lines on stderr")
 
@@ -437,6 +597,7 @@ def main(args) -> int:
             progress=not args.no_progress,
             batch=args.batch,
             all_figures=args.all_figures,
+            max_rows=args.max_rows,
         )
     except SweepError as exc:
         print(f"ship-sim sweep: {exc}", file=sys.stderr)
