@@ -34,8 +34,12 @@ import sys
 import threading
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .sweep import MAX_ROWS, Sweep, SweepError, design, load_sweep, sample_overrides
+
+if TYPE_CHECKING:  # distributed is imported where it is used: `ship-sim` starts without it
+    from distributed import Client
 
 RESULTS = "results"
 CLAIM = ".sweep.lock"  # held (flock) by the one process writing DIR: a run or a resume
@@ -235,7 +239,7 @@ class Claim:
             self.fd = None
 
 
-def connect(scheduler: str):
+def connect(scheduler: str) -> Client:
     """A Client of a running Dask scheduler; SweepError (one line) when it is not there or no address.
 
     The wait is distributed.comm.timeouts.connect (30 s unless configured, e.g. by
