@@ -114,6 +114,8 @@ def expected_without(chunks: list[dict], lost: int) -> Counter:
         (1, "records", True),  # a complete bag (summary, footer, metadata.yaml), its second chunk
         (0, "records", True),  # its first chunk, which holds every schema and channel record
         (1, "records", False),  # a bag torn after its last chunk, no metadata.yaml (a killed recorder)
+        # its first chunk: no summary to take the channels from; they are read from the corrupt chunk
+        (0, "records", False),
         (1, "length", False),  # the chunk's own length field: reading resynchronises on the next chunk
     ],
 )

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import io
 import os
+import re
 import sqlite3
 import struct
 import time
@@ -37,6 +38,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
+from mcap.data_stream import ReadDataStream
 from mcap.exceptions import EndOfFile
 from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, DataEnd, Footer, Message, Schema
@@ -306,6 +308,7 @@ class RecoveryReport:
     seconds: float = 0.0
     skipped: list[Skipped] = field(default_factory=list)  # corrupt records read past
     unattributed: int = 0  # messages of intact chunks whose channel record was lost with a chunk
+    salvaged: list[str] = field(default_factory=list)  # topics whose channel came from a corrupt chunk
     rebuilt_because: str = ""  # why a bag with a footer and metadata.yaml was not complete
 
     @property
@@ -339,6 +342,11 @@ class RecoveryReport:
             + (f", {s.messages} messages)" if s.messages is not None else ")")
             for s in self.skipped
         ]
+        if self.salvaged:
+            lines.append(
+                f"  {len(self.salvaged)} channel records read from a corrupt chunk (each checked: its "
+                f"schema is the ROS type store's): {', '.join(self.salvaged)}"
+            )
         if self.unattributed:
             lines.append(
                 f"  {self.unattributed} messages of intact chunks left out: their channel record was in a "
@@ -435,6 +443,7 @@ def _recover_mcap(bag_dir: Path, unfinished: list[Path], mcaps: list[Path], keep
     scan = _scan_mcap(data, source)
     schemas, channels, messages = scan.schemas, scan.channels, scan.messages
     report.stopped_at, report.skipped, report.unattributed = scan.stopped, scan.skipped, scan.unattributed
+    report.salvaged = scan.salvaged
     report.bytes_dropped = len(data) - scan.valid_end + sum(s.size for s in scan.skipped)
 
     # topics: every channel read, in the order of their ids; counts from the messages kept
@@ -511,6 +520,7 @@ class _Scan:
     stopped: str  # why reading stopped before the end of the file, if it did
     skipped: list[Skipped]
     unattributed: int  # messages whose channel is known neither from the file's records nor its summary
+    salvaged: list[str]  # topics whose channel record was read from a corrupt chunk (checked)
 
 
 def _chunk_at(data: bytes, pos: int, need_crc: bool = False) -> list | None:
@@ -594,6 +604,59 @@ def _indexed_messages(data: bytes, pos: int, limit: int) -> int | None:
     return count if p == limit else None
 
 
+ROS_TOPIC = re.compile(r"(/[A-Za-z_][A-Za-z0-9_]*)+")
+
+
+def _definitions_in(data: bytes, pos: int) -> tuple[dict[int, Schema], dict[int, Channel]]:
+    """The schema and channel records at the start of the (corrupt, uncompressed) chunk at pos,
+    read one by one without its CRC, up to the first that does not parse.  The recorder
+    writes every definition into its first chunk, so a flipped byte there would otherwise
+    orphan every later message; they are used only as checked by _trusted."""
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    try:
+        (name_length,) = struct.unpack_from("<I", data, pos + 9 + 28)
+        if data[pos + 41 : pos + 41 + name_length] != b"":
+            return schemas, channels  # a compressed chunk: nothing to read without its CRC
+        q = pos + 9 + 32 + name_length
+        (records_length,) = struct.unpack_from("<Q", data, q)
+        p, end = q + 8, min(q + 8 + records_length, len(data))
+        while p + 9 <= end and data[p] in (OP_SCHEMA, OP_CHANNEL, OP_MESSAGE):
+            opcode = data[p]
+            (length,) = struct.unpack_from("<Q", data, p + 1)
+            if p + 9 + length > end:
+                break
+            stream = ReadDataStream(io.BytesIO(data[p + 9 : p + 9 + length]))
+            if opcode == OP_SCHEMA:
+                schema = Schema.read(stream)
+                schemas[schema.id] = schema
+            elif opcode == OP_CHANNEL:
+                channel = Channel.read(stream)
+                channels[channel.id] = channel
+            p += 9 + length
+    except Exception:  # the corruption itself: what was read before it is kept
+        pass
+    return schemas, channels
+
+
+def _trusted(channel: Channel, schema: Schema | None) -> bool:
+    """A channel read from a corrupt chunk is used only if nothing in it can be the flipped byte's
+    work: a ROS topic name, CDR, a schema whose text is the one the ROS type store generates
+    for its type (as ChunkedMcapBag writes it), QoS metadata that parses."""
+    if schema is None or channel.message_encoding != "cdr" or schema.encoding != "ros2msg":
+        return False
+    if not ROS_TOPIC.fullmatch(channel.topic) or set(channel.metadata) - {"offered_qos_profiles"}:
+        return False
+    try:
+        from rosbags.typesys import Stores, get_typestore
+
+        msgdef, _ = get_typestore(Stores.ROS2_JAZZY).generate_msgdef(schema.name, ros_version=2)
+        parse_qos(channel.metadata.get("offered_qos_profiles", ""))
+    except Exception:  # a type the store does not know, or QoS that do not parse
+        return False
+    return schema.data == msgdef.encode()
+
+
 def _summary_of(data: bytes):
     """The summary section of a file with a footer (its schemas and channels), else None."""
     if not (data.endswith(MCAP_MAGIC) and len(data) >= 8 + 37 and data[-37] == OP_FOOTER):
@@ -623,7 +686,9 @@ def _scan_mcap(data: bytes, source: Path) -> _Scan:
         channels |= summary.channels
     messages: list[Message] = []
     skipped: list[Skipped] = []
-    unattributed = 0
+    orphans: list[Message] = []  # of channels not (yet) known
+    found_schemas: dict[int, Schema] = {}  # read from corrupt chunks, used only if needed and trusted
+    found_channels: dict[int, Channel] = {}
     pos = valid_end = len(MCAP_MAGIC)
     stopped = ""
     first = True
@@ -669,6 +734,10 @@ def _scan_mcap(data: bytes, source: Path) -> _Scan:
                 break
             chunk = opcode == OP_CHUNK
             count = _indexed_messages(data, pos, resume) if chunk else 0
+            if chunk:
+                more_schemas, more_channels = _definitions_in(data, pos)
+                found_schemas |= more_schemas
+                found_channels |= more_channels
             skipped.append(Skipped(pos, resume - pos, count, fault or "corrupt", chunk))
             pos = valid_end = resume
             continue
@@ -678,20 +747,27 @@ def _scan_mcap(data: bytes, source: Path) -> _Scan:
             elif isinstance(r, Channel):
                 channels[r.id] = r
             elif isinstance(r, Message):
-                if r.channel_id in channels:
-                    messages.append(r)
-                else:
-                    unattributed += 1
+                (messages if r.channel_id in channels else orphans).append(r)
         pos = valid_end = end
         if isinstance(record, (DataEnd, Footer)):  # the data section is whole: the rest is summary
             valid_end = len(data)
             stopped = ""
             break
+    salvaged: list[str] = []
+    for cid in sorted({m.channel_id for m in orphans}):
+        channel = found_channels.get(cid)
+        if channel is not None and _trusted(channel, found_schemas.get(channel.schema_id)):
+            if channel.schema_id not in schemas:
+                schemas[channel.schema_id] = found_schemas[channel.schema_id]
+            channels[cid] = channel
+            salvaged.append(channel.topic)
+    messages += [m for m in orphans if m.channel_id in channels]
+    unattributed = sum(1 for m in orphans if m.channel_id not in channels)
     missing = {c.schema_id for c in channels.values()} - set(schemas)
     if missing:
         raise BagError(f"bag file {source}: channels refer to schema(s) {sorted(missing)} that are not in it")
     messages.sort(key=lambda m: m.log_time)  # chunks in file order, stable within a stamp
-    return _Scan(schemas, channels, messages, valid_end, stopped, skipped, unattributed)
+    return _Scan(schemas, channels, messages, valid_end, stopped, skipped, unattributed, salvaged)
 
 
 def _verify(path: Path, expected: int, bag_dir: Path) -> None:
