@@ -6,13 +6,15 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
 from test_faults import _messages
 
 from ship_bringup.forkserver import ForkServer, ForkServerError
-from ship_bringup.processes import NodeProcess
+from ship_bringup.processes import NODE_MODULES, NodeProcess
 from ship_bringup.runner import run
 from ship_bringup.scenario import load_scenario
 
@@ -32,9 +34,23 @@ def test_forked_run_equals_a_run_of_fresh_processes(tmp_path, monkeypatch):
             stat = _stat(process.popen.pid)
             comm = Path(f"/proc/{process.popen.pid}/comm").read_text().strip()
             seen[name] = (int(stat[1]), int(stat[3]), comm, type(process.popen).__name__)
+        # ps / pgrep -f: each node's command line is the one it would have had started afresh
+        # (the child sets it once adopted, just after this hook may run: wait a little)
+        deadline = time.monotonic() + 10.0
+        for name, process in processes.items():
+            while True:
+                argv = Path(f"/proc/{process.popen.pid}/cmdline").read_text().replace("\0", " ").split()
+                if argv[1:3] == ["-m", NODE_MODULES[name]] or time.monotonic() > deadline:
+                    break
+                time.sleep(0.01)
+            titles[name] = argv
 
+    titles: dict[str, list[str]] = {}
     forked = run(SCENARIO, tmp_path / "forked", duration=2.0, on_started=look)
     assert forked.ok, forked.failures
+    for name, argv in titles.items():
+        assert argv[:3] == [sys.executable, "-m", NODE_MODULES[name]] and "--ros-args" in argv, (name, argv)
+        assert "ship_bringup.forkserver" not in " ".join(argv), name
     # each node: the runner's own child (adopted), in a session of its own, named after the node
     assert set(seen) == {"plant", "controller", "disturbance", "recorder"}
     for name, (ppid, session, comm, kind) in seen.items():

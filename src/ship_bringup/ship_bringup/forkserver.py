@@ -202,7 +202,13 @@ def _become_node(request: dict, runner_pid: int) -> None:
     prctl(PR_SET_PDEATHSIG, SIGTERM)
     if os.getppid() != runner_pid:  # the runner died between the check and the prctl
         os._exit(70)
-    # what top and ps -o comm show (its command line stays the server's): the node's name
+    # What ps, htop and pgrep -f show: the command line the node would have had started
+    # afresh (python -m MODULE --ros-args ...), not the server's; people find and kill nodes
+    # by it.  setproctitle rewrites the argv area (and sets comm, so comm is set after it):
+    # top and ps -o comm show the node's name.
+    import setproctitle
+
+    setproctitle.setproctitle(" ".join([sys.executable, "-m", request["module"], *request["args"]]))
     name = ctypes.create_string_buffer(request["name"].encode()[:15])
     prctl(PR_SET_NAME, ctypes.addressof(name))
     log = os.open(request["log"], os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)

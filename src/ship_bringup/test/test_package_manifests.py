@@ -33,6 +33,7 @@ THIRD_PARTY = {
     "pytest": "python3-pytest",
     "hypothesis": "python3-hypothesis",
     "rosbags": "python3-rosbags-pip",
+    "setproctitle": "python3-setproctitle",
     "mcap": None,
     # the sweep (ship_sweep.execution): no key in that copy of python.yaml for any of them
     # (no python3-dask, python3-distributed nor python3-pyarrow, nor a -pip key)
