@@ -183,3 +183,27 @@ def test_resume_while_the_sweep_runs_is_refused_and_no_row_is_written_twice(tmp_
     assert again.returncode == 0, again.stderr
     assert "12/12 samples" in again.stdout, again.stdout
     assert json.loads((out / "summary.json").read_text())["rows"] == 12
+
+
+def test_the_dask_dashboard_address_is_printed(tmp_path):
+    import importlib.util
+    import re
+
+    path = tmp_path / "tiny.yaml"
+    path.write_text(
+        "base: paper_uncertain_compensated\nsamples: 2\nduration: 0.2\nseed: 3\n"
+        "parameters:\n  plant.mass_uncertainty: {uniform: [0.0, 0.2]}\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-m", "ship_bringup.cli", "sweep", str(path), "--out", str(tmp_path / "out")]
+        + ["--workers", "1", "--no-progress"],
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    (line,) = [line for line in done.stderr.splitlines() if "Dask dashboard" in line]
+    assert re.fullmatch(
+        r"ship-sim sweep: Dask dashboard http://[\w.:-]+:\d+/status( \(.*bokeh.*\))?", line
+    ), line
+    assert line.endswith("/status") == bool(importlib.util.find_spec("bokeh")), line

@@ -407,20 +407,30 @@ def run_sweep(
 
 
 def _client(scheduler: str | None, workers: int):
-    """(client, the LocalCluster or None): a running scheduler's, else an embedded LocalCluster."""
-    if scheduler:
-        return connect(scheduler), None
-    from distributed import Client, LocalCluster
+    """(client, the LocalCluster or None): a running scheduler's, else an embedded LocalCluster.
 
-    cluster = LocalCluster(
-        n_workers=workers,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=":0",
-        silence_logs=40,
-        memory_limit=0,
-    )
-    return Client(cluster), cluster
+    The Dask dashboard's address is printed on stderr (a free port for the embedded
+    cluster): the tasks, workers and memory live, in a browser, where bokeh is installed."""
+    if scheduler:
+        client, cluster = connect(scheduler), None
+    else:
+        from distributed import Client, LocalCluster
+
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=":0",
+            silence_logs=40,
+            memory_limit=0,
+        )
+        client = Client(cluster)
+    import importlib.util
+
+    # distributed serves the dashboard's pages only with bokeh, which is not pinned here
+    needs = "" if importlib.util.find_spec("bokeh") else " (its pages need bokeh: pip install bokeh)"
+    print(f"ship-sim sweep: Dask dashboard {client.dashboard_link}{needs}", file=sys.stderr, flush=True)
+    return client, cluster
 
 
 def _run_tasks(client, parent, tasks, out, done, chunk, workers, batch, flush_s, meter) -> None:
