@@ -179,3 +179,42 @@ def test_a_bad_or_busy_shell_ros_domain_id_is_one_line_naming_it(tmp_path):
         in busy.stderr
     )
     assert "unset ROS_DOMAIN_ID" in busy.stderr and not (tmp_path / "b").exists()
+
+
+def test_sigterm_during_the_analysis_says_what_it_skipped(tmp_path):
+    out = tmp_path / "run"
+    process = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "ship_bringup.cli",
+            "run",
+            "paper_nominal",
+            "--duration",
+            "1",
+            "--out",
+            str(out),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 90
+        line = ""
+        while not line.startswith("ship-sim: real-time factor") and time.monotonic() < deadline:
+            line = process.stdout.readline()  # printed once the run ended, before the analysis
+            assert line or process.poll() is None, "ship-sim ended before its analysis"
+        time.sleep(0.2)  # into the analysis (reading the bag, matplotlib: seconds)
+        process.send_signal(signal.SIGTERM)
+        _, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 143, err[-2000:]
+    assert err.strip().splitlines()[-1] == (
+        "ship-sim: interrupted (SIGTERM) outside a run's nodes: the analysis skipped (metrics.json and "
+        f"figures): ship-sim analyze {out / 'bag'}; a bag, if any, is closed"
+    )
+    assert "Traceback" not in err
+    assert (out / "bag" / "metadata.yaml").exists()  # the bag is whole

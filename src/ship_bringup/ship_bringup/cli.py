@@ -28,15 +28,38 @@ from pathlib import Path
 from .scenario import ScenarioError, load_scenario, packaged_scenarios
 
 
+class _Stopped(BaseException):
+    """SIGTERM or SIGHUP outside a run's own handling (the runner stops its nodes itself)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def _raise_stopped(signum, _frame) -> None:
+    raise _Stopped(signum)
+
+
+# What a stop now would leave undone, for its one line (set around the analysis).
+_SKIPPING: list[str] = []
+
+
 def main(argv: list[str] | None = None) -> int:
-    """ship-sim's entry point; Ctrl-C outside a run's own handling (imports, analysis) is one line."""
+    """ship-sim's entry point; a signal outside a run's own handling (imports, analysis) is one
+    line saying what it skipped, and exit 128 + N."""
+    for signum in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(signum, _raise_stopped)
     try:
         return _main(argv)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, _Stopped) as exc:
+        signum = exc.signum if isinstance(exc, _Stopped) else signal.SIGINT
+        skipped = f": {_SKIPPING[-1]}" if _SKIPPING else ""
         print(
-            "ship-sim: interrupted (SIGINT) outside a run's nodes: a bag, if any, is closed", file=sys.stderr
+            f"ship-sim: interrupted ({signal.Signals(signum).name}) outside a run's nodes{skipped}; "
+            "a bag, if any, is closed",
+            file=sys.stderr,
         )
-        return 130
+        return 128 + signum
 
 
 def _main(argv: list[str] | None) -> int:
@@ -237,7 +260,9 @@ def _run(args) -> int:
         if bag.exists():
             print(f"ship-sim: not analysed (interrupted): ship-sim analyze {bag}", file=sys.stderr)
     elif bag.exists() and not args.no_analyze:
+        _SKIPPING.append(f"the analysis skipped (metrics.json and figures): ship-sim analyze {bag}")
         analysis = _analyze(bag, out)
+        _SKIPPING.pop()
     print(f"ship-sim: logs in {out / 'logs'}")
     if result.interrupted:
         return 128 + signal.Signals[result.interrupted].value
