@@ -72,6 +72,14 @@ def read_all(bag):
             assert schema.encoding == "ros2msg" and channel.message_encoding == "cdr"
             assert b"MSG: std_msgs/Header" in schema.data
             assert "reliability: reliable" in channel.metadata["offered_qos_profiles"]
+        # as rosbag2 Jazzy's MCAP storage writes them: each channel's type hash, and the
+        # distribution beside the serialized metadata (a closed bag and a recovered one alike)
+        for channel in reader.get_summary().channels.values():
+            schema = reader.get_summary().schemas[channel.schema_id]
+            assert channel.metadata["topic_type_hash"] == TYPESTORE.hash_rihs01(schema.name)
+            assert channel.metadata["topic_type_hash"].startswith("RIHS01_")
+        records = {m.name: m.metadata for m in reader.iter_metadata()}
+        assert records["rosbag2"]["ROS_DISTRO"] == "jazzy" and "serialized_metadata" in records["rosbag2"]
     return out
 
 

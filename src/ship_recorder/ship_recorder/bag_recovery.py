@@ -112,9 +112,17 @@ def bag_metadata(
                 for f in files
             ],
             "custom_data": None,
-            "ros_distro": "jazzy",
+            "ros_distro": ROS_DISTRO,
         }
     }
+
+
+ROS_DISTRO = "jazzy"
+
+
+def rosbag2_record(serialized_metadata: str) -> dict[str, str]:
+    """The MCAP "rosbag2" metadata record, as rosbag2's MCAP storage writes it at close."""
+    return {"serialized_metadata": serialized_metadata, "ROS_DISTRO": ROS_DISTRO}
 
 
 def write_metadata_yaml(bag_dir: Path, metadata: dict) -> Path:
@@ -193,12 +201,14 @@ class ChunkedMcapBag:
                 lambda: self._mcap.register_schema(msgtype, "ros2msg", msgdef.encode())
             )
         profiles = list(offered_qos_profiles)
+        type_hash = self.typestore.hash_rihs01(msgtype)
+        # the channel's metadata as rosbag2 Jazzy's MCAP storage writes it (`ros2 bag reindex`
+        # takes the type hash from here)
+        metadata = {"offered_qos_profiles": qos_yaml(profiles), "topic_type_hash": type_hash}
         channel_id = self._guard(
-            lambda: self._mcap.register_channel(
-                topic, "cdr", self.schemas[msgtype], {"offered_qos_profiles": qos_yaml(profiles)}
-            )
+            lambda: self._mcap.register_channel(topic, "cdr", self.schemas[msgtype], metadata)
         )
-        entry = _Topic(topic, msgtype, profiles, self.typestore.hash_rihs01(msgtype), channel_id)
+        entry = _Topic(topic, msgtype, profiles, type_hash, channel_id)
         self.topics.append(entry)
         return entry
 
@@ -265,7 +275,7 @@ class ChunkedMcapBag:
         try:
             metadata = self.metadata()
             info = yaml.safe_dump(metadata["rosbag2_bagfile_information"], sort_keys=False)
-            self._guard(lambda: self._mcap.add_metadata("rosbag2", {"serialized_metadata": info}))
+            self._guard(lambda: self._mcap.add_metadata("rosbag2", rosbag2_record(info)))
             self._guard(self._mcap.finish)
             self._guard(self._file.flush)
             if self.fsync:
@@ -486,7 +496,7 @@ def _recover_mcap(bag_dir: Path, unfinished: list[Path], mcaps: list[Path], keep
             max(stamps, default=0),
         )
         info = yaml.safe_dump(metadata["rosbag2_bagfile_information"], sort_keys=False)
-        writer.add_metadata("rosbag2", {"serialized_metadata": info})
+        writer.add_metadata("rosbag2", rosbag2_record(info))
         writer.finish()
         f.flush()
         os.fsync(f.fileno())
@@ -645,7 +655,12 @@ def _trusted(channel: Channel, schema: Schema | None) -> bool:
     for its type (as ChunkedMcapBag writes it), QoS metadata that parses."""
     if schema is None or channel.message_encoding != "cdr" or schema.encoding != "ros2msg":
         return False
-    if not ROS_TOPIC.fullmatch(channel.topic) or set(channel.metadata) - {"offered_qos_profiles"}:
+    if not ROS_TOPIC.fullmatch(channel.topic) or set(channel.metadata) - {
+        "offered_qos_profiles",
+        "topic_type_hash",
+    }:
+        return False
+    if channel.metadata.get("topic_type_hash", _type_hash(schema.name)) != _type_hash(schema.name):
         return False
     try:
         from rosbags.typesys import Stores, get_typestore
