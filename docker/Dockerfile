@@ -15,7 +15,8 @@ FROM ros:jazzy
 # rclpy, the message packages and colcon come with the image; the Python libraries from
 # Ubuntu (the python3-* rosdep keys of the package.xml files), and from PyPI at the versions
 # requirements.txt pins: rosbags (its key python3-rosbags-pip is a pip key), and mcap, daqp
-# and the sweep's dask, distributed and pyarrow (no Debian package, no rosdep key).
+# the sweep's dask, distributed and pyarrow, and the live view's foxglove-sdk (no Debian
+# package, no rosdep key).
 # Noble's python3-sympy is older than 1.13: the controller's code generation works with it
 # (ship_controller.constraints.make_printer).
 RUN apt-get update \
@@ -25,7 +26,7 @@ RUN apt-get update \
       python3-pip python3-pytest python3-hypothesis \
  && rm -rf /var/lib/apt/lists/* \
  && pip3 install --no-cache-dir --break-system-packages rosbags==0.11.9 mcap==1.6.0 daqp==0.11.0 \
-      dask==2026.11.0 distributed==2026.11.0 pyarrow==26.0.1
+      dask==2026.11.0 distributed==2026.11.0 pyarrow==26.0.1 foxglove-sdk==0.30.3
 
 WORKDIR /opt/ship_sil
 COPY . .

@@ -25,7 +25,8 @@
   <exec_depend>python3-rosbags-pip</exec_depend>  <!-- rosbags: writes the bags -->
   <!-- No rosdep key exists for mcap (the bag recovery's reader; no python3-mcap-pip in
        rosdistro's rosdep/python.yaml): pip installs it, at the version requirements.txt
-       pins, as docker/Dockerfile does. -->
+       pins, as docker/Dockerfile does.  Nor for foxglove (foxglove-sdk on PyPI: the live view's
+       WebSocket server, ship_recorder.live_view). -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -93,6 +93,15 @@ def _main(argv: list[str] | None) -> int:
         "gets that section's parameters",
     )
     run_p.add_argument(
+        "--live",
+        nargs="?",
+        type=int,
+        const=LIVE_PORT,
+        metavar="PORT",
+        help=f"watch the run live in Foxglove: the recorder serves what it records (/tf, markers, odometry, "
+        f"wrenches, analysis) over Foxglove's WebSocket protocol on 127.0.0.1:PORT (default {LIVE_PORT})",
+    )
+    run_p.add_argument(
         "--compose",
         nargs="?",
         const="lockstep",
@@ -173,6 +182,31 @@ def _rclpy_version() -> str:
     return "unknown"
 
 
+LIVE_PORT = 8765  # Foxglove's default WebSocket port
+
+
+def _live_option(port: int | None, scenario) -> dict[str, dict[str, object]]:
+    """The recorder's live_port for --live PORT; RunError naming --live when it cannot be."""
+    if port is None:
+        return {}
+    import socket
+
+    from .runner import RunError
+
+    if not 1 <= port <= 65535:
+        raise RunError(f"--live {port}: a TCP port is 1-65535")
+    if "recorder" not in scenario.nodes:
+        raise RunError(f"--live: scenario {scenario.path} has no recorder, which serves the live view")
+    with socket.socket() as probe:
+        try:
+            probe.bind(("127.0.0.1", port))
+        except OSError as exc:
+            raise RunError(
+                f"--live {port}: 127.0.0.1:{port} cannot be served ({exc.strerror}); give another port"
+            ) from None
+    return {"recorder": {"live_port": port}}
+
+
 VERBS_GROUP = "ship_sim.verbs"  # entry points: name = module with add_parser(subparsers) and main(args)
 
 
@@ -220,6 +254,7 @@ def _run(args) -> int:
             programs[name] = program
         out = args.out or Path("runs") / f"{scenario.name}-{datetime.now():%Y%m%d-%H%M%S}"
         domain_id, source = _domain_option(args.domain_id)
+        live = _live_option(args.live, scenario)
         if domain_id is not None and MAX_SAFE_DOMAIN < domain_id <= MAX_DOMAIN:
             named = f"--domain-id {domain_id}" if source == "--domain-id" else f"ROS_DOMAIN_ID={domain_id}"
             print(
@@ -232,6 +267,13 @@ def _run(args) -> int:
             how = {"--domain-id": "from --domain-id", "ROS_DOMAIN_ID": "the shell's ROS_DOMAIN_ID"}
             why = how.get(source, "a free one: ROS_DOMAIN_ID is not set")
             print(f"ship-sim: {scenario.name} on ROS_DOMAIN_ID {held} ({why})", flush=True)
+            if live:
+                layout = Path(__file__).parent / "foxglove" / "ship_sil_layout.json"
+                print(
+                    f"ship-sim: live view on ws://127.0.0.1:{args.live}: in Foxglove, Open connection, "
+                    f"Foxglove WebSocket; layout {layout}",
+                    flush=True,
+                )
 
         result = run(
             scenario,
@@ -243,6 +285,7 @@ def _run(args) -> int:
             progress=sys.stderr.isatty(),
             programs=programs,
             compose=_compose_option(args.compose),
+            extra_overrides=live,
             domain_source=source or "--domain-id",
             announce=announce,
         )

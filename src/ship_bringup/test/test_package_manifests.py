@@ -43,6 +43,8 @@ THIRD_PARTY = {
     # the allocation's QP solvers (ship_controller.allocation): daqp pinned, quadprog and osqp
     # used if installed; none has a key in that copy of python.yaml
     "daqp": None,
+    # the live view (ship_recorder.live_view): no key for the Foxglove SDK
+    "foxglove": None,
     "quadprog": None,
     "osqp": None,
 }

@@ -218,6 +218,15 @@ class RecorderNode(Node):
             "actuators/delivered, actuators/wrench, control/actuation",
         )
         actuator_file = d("actuator_file", "", "record_actuators: the actuator set; empty: the catamaran's")
+        live_port = d(
+            "live_port",
+            0,
+            "serve what is recorded live to Foxglove on this TCP port (its WebSocket protocol, "
+            "ship_recorder.live_view); 0: no live view",
+            0,
+            65535,
+        )
+        live_host = d("live_host", "127.0.0.1", "the live view's address (127.0.0.1: this machine only)")
         if not output:
             raise ValueError("parameter 'output_dir': must name the bag folder to write")
         unknown = set(clients) - set(PUBLISHED_BY) - {"plant"}
@@ -230,6 +239,15 @@ class RecorderNode(Node):
             raise ValueError(f"parameter 'output_dir': {self.path} exists; a bag is never overwritten")
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.typestore = get_typestore(Stores.ROS2_JAZZY)
+        self.live = None
+        if live_port:
+            from .live_view import LiveView, LiveViewError
+
+            try:
+                self.live = LiveView(self.typestore, live_port, live_host)
+            except LiveViewError as exc:
+                raise ValueError(f"parameter 'live_port': {exc}") from None
+            self.get_logger().info(f"live view on {self.live.url} (Foxglove: Open connection)")
         if storage == "mcap":
             self.bag = ChunkedMcapBag(
                 self.path, self.typestore, chunk_bytes, round(chunk_span * NS_PER_S), chunk_wall, fsync
@@ -280,6 +298,8 @@ class RecorderNode(Node):
         entry.offered = [offered_qos(e.qos_profile) for e in endpoints]
         qos = adapted_qos(endpoints) if endpoints else QoSProfile(history=HistoryPolicy.KEEP_ALL)
         entry.connection = self.bag.add_connection(name, msgtype, entry.offered)
+        if self.live is not None:
+            self.live.add_channel(name, msgtype)
         self.topics[name] = entry
         entry.subscription = self.create_subscription(
             message_class(msgtype), name, lambda raw: self._on_message(entry, raw), qos, raw=True
@@ -294,6 +314,8 @@ class RecorderNode(Node):
         name = self.resolve_topic_name(topic)
         entry = _Topic(name, msgtype, False, offered=list(offered_qos_profiles))
         entry.connection = self.bag.add_connection(name, msgtype, entry.offered)
+        if self.live is not None:
+            self.live.add_channel(name, msgtype)
         self.topics[name] = entry
         return entry
 
@@ -458,6 +480,8 @@ class RecorderNode(Node):
             self.rejected[(entry.name, "lost")] = self.rejected.get((entry.name, "lost"), 0) + 1
             return False
         entry.written += 1
+        if self.live is not None:
+            self.live.log(entry.name, stamp, raw)
         return True
 
     def _bag_failed(self, exc: BagError) -> None:
@@ -470,6 +494,9 @@ class RecorderNode(Node):
         SHUTDOWN.set()
 
     def close_bag(self) -> None:
+        if self.live is not None:  # the live view ends with the recording
+            self.live.close()
+            self.live = None
         try:
             self.bag.close()
         except BagError as exc:
