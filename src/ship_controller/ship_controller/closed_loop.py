@@ -7,6 +7,8 @@ over DDS in lockstep can be compared with it bit for bit.
 simulate_batch runs N ships at once on the same kernels (ConstrainedMotionController.step_batch,
 batch_rk4_step): ship i of a batch is, bit for bit, `simulate` of ship i alone (tested), so
 a robustness sweep can run a thousand variants in one loop.
+
+simulate_law runs any law `step(x (13,), t) -> tau (6,)` (the baseline controllers) the same way.
 """
 
 from __future__ import annotations
@@ -131,3 +133,45 @@ def simulate_batch(
         x = batch_rk4_step(params, x, np.ascontiguousarray(tau), dt_ns / NS_PER_S, int(substeps))
     columns = [np.array(c) for c in zip(*rows, strict=True)]
     return ClosedLoopRun(*columns)
+
+
+@dataclass
+class WrenchRun:
+    """A law's run (simulate_law): its states and the wrench it applied at each step."""
+
+    t: Array  # (n,) s
+    states: Array  # (n, 13)
+    wrench: Array  # (n, 6) the law's tau, body frame
+
+    def late(self, fraction: float = 0.25) -> slice:
+        return slice(int(len(self.t) * (1.0 - fraction)), None)
+
+
+Law = Callable[[Array, float], Array]  # (x (13,), t) -> tau (6,)
+
+
+def simulate_law(
+    plant: ShipModel,
+    law: Law,
+    x0: Array,
+    dt: float,
+    duration: float,
+    substeps: int = 1,
+    disturbance: Disturbance | None = None,
+) -> WrenchRun:
+    """`simulate` for a law that answers a state with a wrench: the plant node's arithmetic."""
+    dt_ns = round(dt * NS_PER_S)
+    steps = round(duration * NS_PER_S) // dt_ns
+    x = np.array(x0, dtype=float)
+    ts, xs, taus = [], [], []
+    for k in range(steps + 1):
+        t = k * dt_ns / NS_PER_S
+        tau = np.asarray(law(x, t), dtype=float)
+        ts.append(t)
+        xs.append(x)
+        taus.append(tau)
+        if k == steps or not np.all(np.isfinite(x)):
+            break
+        tau_disturbance = disturbance(x, t) if disturbance is not None else np.zeros(6)
+        x = rk4_step(plant.state_derivative, x, tau + tau_disturbance, dt_ns / NS_PER_S, substeps)
+    return WrenchRun(np.array(ts), np.array(xs), np.array(taus))

@@ -40,7 +40,7 @@ from ship_plant.vessel import load_vessel
 from .constraints import CompiledConstraints, Constraint, ConstraintError
 from .control_law import ConstrainedMotionController
 from .fundamental_equation import DEFAULT_TOLERANCE
-from .path import PATH_CONSTRAINT_NAMES, SPEED_CONSTRAINTS, PathSpec
+from .path import PATH_CONSTRAINT_NAMES, PathSpec, declare_path
 from .uncertainty_control import (
     DISCRETISATIONS,
     SWITCHING_FUNCTIONS,
@@ -245,30 +245,7 @@ class ControllerNode(Node):
 
     def _declare_path(self, d) -> PathSpec | None:
         """The `path` group (ship_controller.path): None when path.curve is empty."""
-        defaults = PathSpec("")
-        curve = d("path.curve", "", "f(x, y) = 0 in NED x, y (m) to sail along; empty: no path group")
-        values = dict(
-            speed=d("path.speed", defaults.speed, "U, m/s along the path", 0.0, 50.0),
-            direction=d("path.direction", defaults.direction, "+1 or -1: along d (df/dy, -df/dx)", -1, 1),
-            alpha=d("path.alpha", defaults.alpha, "path f = 0: alpha, 1/s^2 (eq. 22)", 0.0, 1e6),
-            beta=d("path.beta", defaults.beta, "path f = 0: beta, 1/s (eq. 22)", 0.0, 1e6),
-            heading_alpha=d(
-                "path.heading_alpha", defaults.heading_alpha, "heading to the tangent: alpha, 1/s^2", 0.0, 1e6
-            ),
-            heading_beta=d(
-                "path.heading_beta", defaults.heading_beta, "heading to the tangent: beta, 1/s", 0.0, 1e6
-            ),
-            speed_beta=d("path.speed_beta", defaults.speed_beta, "speed: g_dot + beta g = 0, 1/s", 0.0, 1e6),
-            speed_constraint=d(
-                "path.speed_constraint",
-                defaults.speed_constraint,
-                "along_path: t . p_dot = U; surge: u = U",
-                choices=SPEED_CONSTRAINTS,
-            ),
-        )
-        if not curve.strip():
-            return None
-        return PathSpec(curve, **values)
+        return declare_path(d)
 
     def _reset_worst(self) -> None:
         self._worst_conditioning, self._worst_residual, self._damped_steps = 1.0, 0.0, 0

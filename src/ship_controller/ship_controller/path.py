@@ -69,6 +69,38 @@ class PathSpec:
         return path_constraints(self)
 
 
+# The `path.*` parameters of a node that sails a curve (controller_node, baseline_controller_node):
+# name, description, range or choices; the defaults are PathSpec's.  path.curve comes first.
+PATH_PARAMETERS = (
+    ("speed", "U, m/s along the path", (0.0, 50.0)),
+    ("direction", "+1 or -1: along d (df/dy, -df/dx)", (-1, 1)),
+    ("alpha", "path f = 0: alpha, 1/s^2 (eq. 22)", (0.0, 1e6)),
+    ("beta", "path f = 0: beta, 1/s (eq. 22)", (0.0, 1e6)),
+    ("heading_alpha", "heading to the tangent: alpha, 1/s^2", (0.0, 1e6)),
+    ("heading_beta", "heading to the tangent: beta, 1/s", (0.0, 1e6)),
+    ("speed_beta", "speed: g_dot + beta g = 0, 1/s", (0.0, 1e6)),
+    ("speed_constraint", "along_path: t . p_dot = U; surge: u = U", SPEED_CONSTRAINTS),
+)
+
+
+def declare_path(declare) -> PathSpec | None:
+    """The `path` group from a node's parameters: declare(name, default, description, low=,
+    high=, choices=) -> value (ship_graph.parameters.declare bound to the node); None when
+    path.curve is empty."""
+    defaults = PathSpec("")
+    curve = declare("path.curve", "", "f(x, y) = 0 in NED x, y (m) to sail along; empty: no path group")
+    values = {}
+    for name, description, limits in PATH_PARAMETERS:
+        default = getattr(defaults, name)
+        if isinstance(default, str):
+            values[name] = declare(f"path.{name}", default, description, choices=limits)
+        else:
+            values[name] = declare(f"path.{name}", default, description, *limits)
+    if not curve.strip():
+        return None
+    return PathSpec(curve, **values)
+
+
 # --- formulas, for sympy expressions and numpy arrays alike ------------------------------------
 
 
