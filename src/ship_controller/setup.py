@@ -17,5 +17,10 @@ setup(
     maintainer_email="ship-sil@example.org",
     description="Udwadia-Kalaba constraint force and uncertainty compensation, and the controller node.",
     license="Apache-2.0",
-    entry_points={"console_scripts": ["controller_node = ship_controller.controller_node:main"]},
+    entry_points={
+        "console_scripts": [
+            "controller_node = ship_controller.controller_node:main",
+            "baseline_controller_node = ship_controller.baseline_controller_node:main",
+        ]
+    },
 )

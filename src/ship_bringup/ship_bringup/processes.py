@@ -29,6 +29,10 @@ NODE_MODULES = {
     "disturbance": "ship_disturbance.disturbance_node",
     "recorder": "ship_recorder.recorder_node",
 }
+# A scenario whose controller section has a `baseline` group runs the baseline controller node
+# (ship_controller.baseline_controller_node: los_pid, los_ismc, backstepping, dp_pid) as its
+# controller: same node name, topics and lockstep, another law.
+BASELINE_CONTROLLER_MODULE = "ship_controller.baseline_controller_node"
 CONTAINER_MODULE = "ship_bringup.container"  # several nodes in one process (--compose)
 # Fast DDS default ports (RTPS spec 9.6.1.1): PB + DG * domain, PB = 7400, DG = 250;
 # participant 0 binds the metatraffic unicast port PB + DG * domain + 10 on that domain.
@@ -36,6 +40,13 @@ CONTAINER_MODULE = "ship_bringup.container"  # several nodes in one process (--c
 # ROS_DOMAIN_ID documentation), so automatic ids are taken from 1-101.
 MAX_DOMAIN = 232
 MAX_SAFE_DOMAIN = 101
+
+
+def node_module(name: str, parameters: dict | None = None) -> str:
+    """The module a scenario's node `name` runs, given its ros__parameters."""
+    if name == "controller" and isinstance(parameters, dict) and "baseline" in parameters:
+        return BASELINE_CONTROLLER_MODULE
+    return NODE_MODULES[name]
 
 
 class DomainBusyError(RuntimeError):

@@ -24,6 +24,7 @@ from .processes import (
     DomainLock,
     NodeProcess,
     fastdds_profile,
+    node_module,
     stop_all,
 )
 from .scenario import Scenario, ScenarioError
@@ -168,6 +169,7 @@ def run(
                     overrides=overrides[name],
                     program=programs.get(name),
                     server=server,
+                    module=node_module(name, scenario.parameters[name]),
                 )
             if server is not None:
                 server.close()  # every node forked: nothing more to start
@@ -234,6 +236,8 @@ def _composed(
                 f"--compose {','.join(compose)}: the recorder composes only with every other node (all)"
             )
         names = [n for n in scenario.nodes if n in compose]
+    # the container builds the packaged nodes; a baseline controller runs as a process of its own
+    names = [n for n in names if node_module(n, scenario.parameters[n]) == node_module(n)]
     return names if len(names) >= 2 else []
 
 

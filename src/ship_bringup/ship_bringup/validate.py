@@ -17,7 +17,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from .processes import NODE_MODULES, ros_arg
+from .processes import BASELINE_CONTROLLER_MODULE, node_module, ros_arg
 from .scenario import Scenario, ScenarioError
 
 NODE_CLASSES = {
@@ -26,6 +26,7 @@ NODE_CLASSES = {
     "disturbance": "DisturbanceNode",
     "recorder": "RecorderNode",
 }
+CLASSES_BY_MODULE = {BASELINE_CONTROLLER_MODULE: "BaselineControllerNode"}
 
 
 def flatten(parameters: dict, prefix: str = "") -> dict[str, object]:
@@ -68,8 +69,11 @@ def build_node(scenario: Scenario, node_name: str, context, **node_options):
     where = f"scenario {scenario.path}: node '{node_name}'"
     node = None
     try:
-        module = importlib.import_module(NODE_MODULES[node_name])
-        node = getattr(module, NODE_CLASSES[node_name])(context=context, **node_options)
+        name = node_module(node_name, scenario.parameters[node_name])
+        module = importlib.import_module(name)
+        node = getattr(module, CLASSES_BY_MODULE.get(name, NODE_CLASSES[node_name]))(
+            context=context, **node_options
+        )
         unknown = sorted(n for n in flatten(scenario.parameters[node_name]) if not node.has_parameter(n))
         if unknown:
             raise ScenarioError(f"{where}: unknown parameter(s) {', '.join(unknown)}")
