@@ -61,7 +61,7 @@ def test_plotted_analysis_values_are_roll_path_and_qu_in_every_shipped_scenario(
     checked = 0
     for name in packaged_scenarios():
         controller = load_scenario(name).parameters.get("controller")
-        if controller is None:
+        if controller is None or "baseline" in controller:  # the layout plots the Udwadia-Kalaba's
             continue
         checked += 1
         names = controller["constraints"]["names"]

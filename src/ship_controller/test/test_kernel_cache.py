@@ -53,6 +53,14 @@ def test_the_cache_key_covers_every_controller_kernel_source():
         "controller_node.py",
         "expressions.py",
         "path.py",
+        # the baseline controllers: numpy, no kernel
+        "backstepping.py",
+        "baseline_controller_node.py",
+        "baseline_laws.py",
+        "dp_pid.py",
+        "guidance.py",
+        "pid_autopilot.py",
+        "sliding_mode.py",
     }
     assert set(CONTROLLER_KERNEL_SOURCES) == sources
 
