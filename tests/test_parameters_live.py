@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 from lockstep_client import LockstepClient
@@ -79,3 +81,55 @@ def test_controller_gain_is_dynamic_and_constraints_are_read_only(probe, start_n
     assert "parameters set: compensation.k = 5.0" in controller.last_lines(5)
     refused = set_parameter(client, "controller", "constraints.roll.alpha", 9.0)
     assert not refused.successful and "read-only" in refused.reason.lower()
+
+
+def test_a_live_parameter_change_is_in_the_bag(tmp_path):
+    # ship-sim's live sets (and `ros2 param set`) reach the nodes as services; the change is
+    # written into the bag from /parameter_events, the declarations at start are not.
+    import threading
+
+    import rclpy
+    from rosbags.highlevel import AnyReader
+
+    from ship_bringup.runner import run
+    from ship_bringup.scenario import load_scenario
+
+    results = []
+
+    def set_wind(_processes, domain_id):
+        def worker():
+            context = rclpy.Context()
+            rclpy.init(context=context, domain_id=domain_id)
+            try:
+                node = Node("operator", context=context)
+                service = node.create_client(SetParameters, "/ship/disturbance/set_parameters")
+                if not service.wait_for_service(timeout_sec=20.0):
+                    results.append("no service")
+                    return
+                future = service.call_async(
+                    SetParameters.Request(parameters=[Parameter("wind.speed", value=12.5).to_parameter_msg()])
+                )
+                executor = rclpy.executors.SingleThreadedExecutor(context=context)
+                executor.add_node(node)
+                deadline = time.monotonic() + 10.0
+                while not future.done() and time.monotonic() < deadline:
+                    executor.spin_once(timeout_sec=0.05)
+                results.append(future.result().results[0].successful if future.done() else "no answer")
+            finally:
+                context.try_shutdown()
+
+        threading.Thread(target=worker, daemon=True).start()
+
+    scenario = load_scenario("paper_uncertain_compensated")
+    result = run(scenario, tmp_path / "run", duration=4.0, realtime=True, on_started=set_wind)
+    assert result.ok, result.failures
+    assert results == [True]
+    with AnyReader([tmp_path / "run" / "bag"]) as reader:
+        events = [
+            reader.deserialize(raw, c.msgtype)
+            for c, _, raw in reader.messages()
+            if c.topic == "/parameter_events"
+        ]
+    changes = [(e.node, p.name, p.value.double_value) for e in events for p in e.changed_parameters]
+    assert changes == [("/ship/disturbance", "wind.speed", 12.5)], changes
+    assert all(not e.new_parameters for e in events)  # the declarations at start are not written

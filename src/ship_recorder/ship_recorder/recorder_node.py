@@ -179,6 +179,10 @@ class _Topic:
     shared: bool = False  # a sole topic once seen with more than one publisher
 
 
+PARAMETER_EVENTS = "/parameter_events"
+PARAMETER_EVENT_TYPE = "rcl_interfaces/msg/ParameterEvent"
+
+
 class RecorderNode(Node):
     def __init__(self, **node_options) -> None:
         super().__init__("recorder", namespace=DEFAULT_NAMESPACE, **node_options)
@@ -279,6 +283,10 @@ class RecorderNode(Node):
             t: self.add_extra_topic(t, m, self.frames.qos[t]) for t, m in self.frames.topics.items()
         }
         self.odom_name = self.resolve_topic_name("odom")
+        # Live parameter changes into the bag (ship-sim's live sets, `ros2 param set`): every
+        # node publishes them on /parameter_events; only changes are written (the declarations
+        # at start are in the scenario file, and their stamps would make two runs' bags differ).
+        self.record(PARAMETER_EVENTS, PARAMETER_EVENT_TYPE, wait=False)
 
     # --- subscribing -------------------------------------------------------------------
 
@@ -445,6 +453,8 @@ class RecorderNode(Node):
             except Exception as exc:
                 self._reject(entry, "malformed", f"not written: does not decode as {entry.msgtype}: {exc}")
                 return
+            if entry.name == PARAMETER_EVENTS and not (msg.changed_parameters or msg.deleted_parameters):
+                return  # a node declaring its parameters at start: not a change
             stamped, stamp = message_stamp(msg, entry.msgtype)
             if stamp is None:
                 if stamped:
