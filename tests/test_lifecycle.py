@@ -205,8 +205,8 @@ def earlier_run(tmp_path_factory):
     return out, snapshot(out)
 
 
-def cli(*args: str, **kwargs) -> subprocess.CompletedProcess:
-    return subprocess.run([*CLI, *args], capture_output=True, text=True, timeout=120, **kwargs)
+def cli(*args: str, timeout: float = 120, **kwargs) -> subprocess.CompletedProcess:
+    return subprocess.run([*CLI, *args], capture_output=True, text=True, timeout=timeout, **kwargs)
 
 
 def assert_refused(done: subprocess.CompletedProcess, message: str, code: int = 2) -> None:
@@ -318,6 +318,46 @@ def test_bad_run_input_is_one_line_before_anything_starts(tmp_path, earlier_run,
     assert_refused(done, message)
     assert not out.exists()  # not even an empty folder
     assert snapshot(earlier_run[0]) == earlier_run[1]
+
+
+def alias_bomb(levels: int = 9, width: int = 9) -> str:
+    """A plant parameter of `levels` levels of `width` aliases each ("billion laughs"): a few
+    hundred bytes that expand to width**levels values (9**9: 387 million)."""
+    lines = ["/**/plant:", "  ros__parameters:", "    l0: &l0 [" + ", ".join(["0.0"] * width) + "]"]
+    lines += [f"    l{i}: &l{i} [" + ", ".join([f"*l{i - 1}"] * width) + "]" for i in range(1, levels)]
+    return "\n".join([*lines, f"    initial_pose: *l{levels - 1}", ""])
+
+
+REFUSED_WITHIN_S = 2.0  # the CLI refuses a missing file in 0.4-0.5 s here (load 5 on 2 cores)
+
+
+@pytest.mark.parametrize(
+    "text,message",
+    [
+        (alias_bomb(), "parameter(s) 'l5', 'l6', 'l7', 'l8', 'initial_pose': each expands to more than"),
+        (
+            "/**/plant:\n  ros__parameters:\n    initial_pose: &p [1.0, *p]\n",
+            "parameter 'initial_pose': contains itself",
+        ),
+        (
+            "/**/plant:\n  ros__parameters:\n    wind: &w {speed: 1.0, again: *w}\n",
+            "parameter 'wind.again': contains itself",
+        ),
+    ],
+    ids=["billion-laughs", "list-in-itself", "map-in-itself"],
+)
+def test_a_yaml_alias_bomb_is_refused_at_once_naming_the_parameter(tmp_path, text, message):
+    bomb = tmp_path / "bomb.yaml"
+    bomb.write_text(text)
+    out = tmp_path / "out"
+    started = time.monotonic()
+    try:  # on timeout subprocess.run kills the runner (SIGKILL: a run notes SIGTERM and goes on)
+        done = cli("run", str(bomb), "--out", str(out), timeout=REFUSED_WITHIN_S)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"ship-sim run {bomb.name} still running after {REFUSED_WITHIN_S} s")
+    print(f"refused in {time.monotonic() - started:.2f} s")
+    assert_refused(done, f"scenario {bomb}: node 'plant': {message}")
+    assert not out.exists()
 
 
 def test_out_that_cannot_be_written_is_refused(tmp_path):
