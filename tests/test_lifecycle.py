@@ -473,3 +473,5 @@ def test_node_option_runs_a_program_of_the_users_as_the_controller(tmp_path):
     assert counts.get("/ship/control/analysis", 0) == 0  # the stand-in publishes none
     assert took < 90
     assert json.loads((out / "metrics.json").read_text())["control/wrench_norm"]["peak"] == 0.0
+    # the analysis draws no legend where nothing is labelled (force_norms.png: no Q^c, Q^u here)
+    assert "No artists with labels found" not in done.stderr, done.stderr

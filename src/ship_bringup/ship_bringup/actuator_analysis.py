@@ -29,7 +29,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from ship_plant.actuators import ActuatorSet, load_actuator_set
 
-from .analysis import save_figure
+from .analysis import legend, save_figure
 
 DELIVERED_TOPIC = "actuators/delivered"  # ship_plant.plant_node.ACTUATOR_STATE_TOPIC
 ACTUATION_TOPIC = "control/actuation"  # ship_controller.controller_node.ACTUATION_TOPIC
@@ -178,7 +178,7 @@ def plot_actuators(bag: Path, out_dir: Path, actuator_file: str | None = None) -
         for bound in (c.minimum, c.maximum):
             ax.axhline(bound * scale, color="r", lw=0.6, ls="--")
         ax.set_ylabel(f"{c.name}\n({unit})", fontsize=8)
-    np.atleast_1d(axes)[0].legend(loc="upper right", fontsize=7)
+    legend(np.atleast_1d(axes)[0], loc="upper right", fontsize=7)
     np.atleast_1d(axes)[-1].set_xlabel("t (s)")
     out_dir.mkdir(parents=True, exist_ok=True)
     return [save_figure(fig, out_dir / "actuators.png")]

@@ -424,6 +424,13 @@ def save_figure(fig, path: Path) -> Path:
 COORDINATES = ["X (N)", "Y (N)", "Z (N)", "K (N m)", "M (N m)", "N (N m)"]
 
 
+def legend(ax, **options) -> None:
+    """ax.legend(**options) if anything on ax is labelled: matplotlib warns on stderr otherwise
+    (a run whose controller is a program of yours has no Q^c or Q^u to draw)."""
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(**options)
+
+
 def plot_runs(runs: list[RunData], out_dir: Path) -> list[Path]:
     """The paper's figures for one run, or overlaid for several."""
     import matplotlib
@@ -461,7 +468,7 @@ def plot_runs(runs: list[RunData], out_dir: Path) -> list[Path]:
         ax.plot(r.odom.values[0, 0], r.odom.values[0, 1], "o", color=ax.lines[-1].get_color())
     title = "Path sailed over the curve" if curves else "Path in the x-y plane (Figs. 5, 9, 10)"
     ax.set(xlabel="x, north (m)", ylabel="y, east (m)", title=title)
-    ax.legend()
+    legend(ax)
     save(fig, "path.png")
 
     # path runs: cross-track and heading errors against the curve, speed along it
@@ -476,7 +483,7 @@ def plot_runs(runs: list[RunData], out_dir: Path) -> list[Path]:
         axes[0].set(ylabel="|cross-track error| (m)", title="Sailing the curve")
         axes[1].set(ylabel="|heading error| (rad)")
         axes[2].set(xlabel="t (s)", ylabel="speed along the path (m/s)")
-        axes[0].legend()
+        legend(axes[0])
         save(fig, "path_errors.png")
 
     # Figs. 6, 7, 11, 12: constraint errors
@@ -498,7 +505,7 @@ def plot_runs(runs: list[RunData], out_dir: Path) -> list[Path]:
                 xlabel="t (s)", ylabel=f"{label} error", title=f"Constraint '{label}' (Figs. 6-7, 11-12)"
             )
             axes[i, 1].set(xlabel="t (s)", ylabel=f"|{label} error|")
-            axes[i, 0].legend()
+            legend(axes[i, 0])
         save(fig, "constraint_errors.png")
 
     # Fig. 8 and Fig. 13: Q^c and Q^u per generalised coordinate
@@ -517,7 +524,7 @@ def plot_runs(runs: list[RunData], out_dir: Path) -> list[Path]:
             ax.set(ylabel=COORDINATES[j])
         axes[-1, 0].set(xlabel="t (s)")
         axes[-1, 1].set(xlabel="t (s)")
-        axes[0, 0].legend()
+        legend(axes[0, 0])
         fig.suptitle(title)
         save(fig, name)
 
@@ -534,6 +541,6 @@ def plot_runs(runs: list[RunData], out_dir: Path) -> list[Path]:
                     label=f"‖{symbol}‖ {r.name}",
                 )
     ax.set(xlabel="t (s)", ylabel="norm (N, N m)", title="‖Q^c‖ against ‖Q^u‖ (Fig. 14)", yscale="log")
-    ax.legend()
+    legend(ax)
     save(fig, "force_norms.png")
     return written
