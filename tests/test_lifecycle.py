@@ -454,6 +454,20 @@ except (KeyboardInterrupt, ExternalShutdownException):
 '''
 
 
+def test_node_option_refuses_the_plant_naming_the_nodes_it_takes(tmp_path):
+    """The plant steps the run and its exit code decides it: a program of yours cannot be it."""
+    script = tmp_path / "my_plant.py"
+    script.write_text("import time\ntime.sleep(3600)\n")
+    out = tmp_path / "run"
+    try:  # before the check a run started and waited for the program (nothing printed for 100 s)
+        done = cli("run", SCENARIO, "--node", f"plant={script}", "--out", str(out), timeout=30)
+    except subprocess.TimeoutExpired:
+        pytest.fail("ship-sim run --node plant=... still running after 30 s")
+    assert_refused(done, f"--node plant={script}: the plant cannot be a program of yours")
+    assert "--node takes controller, disturbance, recorder" in done.stderr
+    assert not out.exists()
+
+
 def test_node_option_runs_a_program_of_the_users_as_the_controller(tmp_path):
     script = tmp_path / "zero_controller.py"
     script.write_text(STAND_IN)

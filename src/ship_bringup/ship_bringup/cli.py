@@ -59,10 +59,10 @@ def _main(argv: list[str] | None) -> int:
         default=[],
         metavar="NODE=PROGRAM",
         help="run a Python file (NODE=path.py) or module (NODE=-m module) of yours as one of the "
-        "scenario's nodes, e.g. controller=my_controller.py; repeatable. It gets the same namespace "
-        "(--ros-args -r __ns:=/ship), domain and the scenario file as --params-file; its section is "
-        "not checked (the other nodes' are). Its rclpy node, named as the section (e.g. 'controller'), "
-        "gets that section's parameters",
+        "scenario's nodes but the plant, e.g. controller=my_controller.py; repeatable. It gets the same "
+        "namespace (--ros-args -r __ns:=/ship), domain and the scenario file as --params-file; its "
+        "section is not checked (the other nodes' are). Its rclpy node, named as the section (e.g. "
+        "'controller'), gets that section's parameters",
     )
     run_p.add_argument(
         "--compose",

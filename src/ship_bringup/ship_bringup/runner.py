@@ -448,6 +448,12 @@ def check_options(
             f"(0-{MAX_SAFE_DOMAIN} are clear of Linux's ephemeral ports)"
         )
     for name, program in programs.items():
+        if name == "plant":  # the runner supervises the plant and judges the run by its exit code
+            takes = ", ".join(n for n in scenario.nodes if n != "plant") or "no node of this scenario"
+            raise RunError(
+                f"--node plant={' '.join(program)}: the plant cannot be a program of yours (it steps the "
+                f"run and its exit code decides it); --node takes {takes}"
+            )
         if name not in scenario.nodes:
             raise RunError(
                 f"--node {name}=...: scenario {scenario.path} has no node '{name}' "
