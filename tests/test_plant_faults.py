@@ -288,3 +288,26 @@ def test_a_second_wrench_publisher_stops_the_run(ros_context, start_node, client
         intruder.destroy_node()
     log = plant.last_lines(10)
     assert "2 publishers of /ship/control/wrench" in log and "/ship/intruder" in log
+
+
+def test_the_runner_names_the_second_input_publisher_the_plant_stopped_for(tmp_path):
+    """Exit 8 for a second control/wrench publisher: the runner's line names that topic, as
+    the plant's own line does, not 'odometry or /clock'."""
+
+    def intrude(watcher, _executor) -> None:
+        node = Node("intruder", namespace="/ship", context=watcher.context)
+        node.create_publisher(WrenchStamped, "control/wrench", 10)
+        time.sleep(3.0)  # matched until the plant has stopped for it
+        node.destroy_node()
+
+    def on_started(_processes, domain_id):
+        when_clock_passes(domain_id, 0.5, intrude)
+
+    result = run(
+        load_scenario("paper_uncertain_compensated"), tmp_path / "run", duration=60.0, on_started=on_started
+    )
+    assert result.exit_codes["plant"] == 8, result.failures
+    why = result.failures["plant"]
+    reason = why.split("; the plant logged: ")[0]
+    assert "another publisher of /ship/control/wrench" in reason and "odometry or /clock" not in reason, why
+    assert "2 publishers of /ship/control/wrench" in why and "/ship/intruder" in why, why

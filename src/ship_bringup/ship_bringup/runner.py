@@ -354,8 +354,11 @@ def plant_failure(code: int | None, at: str, log_tail: str = "") -> str:
     else:
         reason = f"{PLANT_EXIT_REASONS.get(code, f'exited with code {code}')} (exit code {code})"
     own = [line for line in log_tail.splitlines() if "stopped at t =" in line]
-    said = f"; the plant logged: {own[-1].split(': ', 1)[-1].strip()}" if own else ""
-    return f"stopped at {at}: {reason}{said}"
+    said = own[-1].split(": ", 1)[-1].strip() if own else ""
+    if code == 8 and (topic := re.search(r"publishers? of (/\S+)", said)):
+        # exit 8 covers odometry, /clock and the inputs: say which one, as the plant did
+        reason = f"another publisher of {topic.group(1)} on the domain (exit code 8)"
+    return f"stopped at {at}: {reason}" + (f"; the plant logged: {said}" if said else "")
 
 
 def _exit_text(code: int | None) -> str:

@@ -78,7 +78,7 @@ PLANT_EXIT_REASONS = {
     5: "interrupted (SIGINT/SIGTERM/SIGHUP) before its duration",
     6: "the ship's state left its physical bounds (non-finite or beyond the limits)",
     7: "too many consecutive steps without a required input (max_missing_steps)",
-    8: "another publisher of its odometry or /clock on the domain",
+    8: "another publisher of its odometry or /clock, or a second one of a required input, on the domain",
 }
 
 

@@ -528,10 +528,7 @@ class PlantNode(Node):
             for c in self.required:
                 if c.subscription.get_publisher_count() > 1:
                     topic = self.resolve_topic_name(c.topic)
-                    names = sorted(
-                        f"{i.node_namespace.rstrip('/')}/{i.node_name}"
-                        for i in self.get_publishers_info_by_topic(topic)
-                    )
+                    names = self._publisher_names(topic)
                     raise RunEndedError(
                         8,
                         f"{c.subscription.get_publisher_count()} publishers of {topic} ({', '.join(names)}): "
@@ -540,14 +537,7 @@ class PlantNode(Node):
         self._foreign_publishers()
         for topic in self._own_topics:
             if topic == self._foreign_topic:  # the names only when it fails
-                for _ in range(20):  # discovery may not know the stranger's name yet: up to 1 s
-                    if not any("_UNKNOWN_" in i.node_name for i in self.get_publishers_info_by_topic(topic)):
-                        break
-                    time.sleep(0.05)
-                names = sorted(
-                    f"{i.node_namespace.rstrip('/')}/{i.node_name}"
-                    for i in self.get_publishers_info_by_topic(topic)
-                )
+                names = self._publisher_names(topic)
                 if self.get_fully_qualified_name() in names:
                     names.remove(self.get_fully_qualified_name())  # this plant, once
                 others = names or ["a node that has left already"]
@@ -557,6 +547,16 @@ class PlantNode(Node):
                     f"{self.context.get_domain_id()}: {', '.join(others) or 'a node without a name'}; "
                     "the plant must be the only one (two runs on one domain?)",
                 )
+
+    def _publisher_names(self, topic: str) -> list[str]:
+        """The publishers of topic by node name, sorted; only when the run fails for them."""
+        for _ in range(20):  # discovery may not know a stranger's name yet: up to 1 s
+            if not any("_UNKNOWN_" in i.node_name for i in self.get_publishers_info_by_topic(topic)):
+                break
+            time.sleep(0.05)
+        return sorted(
+            f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in self.get_publishers_info_by_topic(topic)
+        )
 
     def finished(self) -> bool:
         return self.duration_ns > 0 and self.t_ns() >= self.duration_ns
