@@ -34,13 +34,16 @@ def command_for(channel, k: int) -> float:
 class VrxStyleClient:
     """Answers each odometry with one Float64 per actuator topic (command(channel, k))."""
 
-    def __init__(self, context, command=command_for, skip: str | None = None) -> None:
+    def __init__(self, context, command=command_for, skip: str | None = None, types=None) -> None:
+        """skip: a topic not published; types: {topic: message type} instead of Float64."""
         self.node = Node("vrx_style_driver", namespace="/ship", context=context)
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         self.command = command
         self.pubs = {
-            c: self.node.create_publisher(Float64, c.topic, 10) for c in ACTUATORS.channels if c.topic != skip
+            c: self.node.create_publisher((types or {}).get(c.topic, Float64), c.topic, 10)
+            for c in ACTUATORS.channels
+            if c.topic != skip
         }
         self.odom: list[Odometry] = []
         self.delivered: list[JointState] = []
@@ -53,7 +56,7 @@ class VrxStyleClient:
         k = len(self.odom)
         self.odom.append(msg)
         for channel, pub in self.pubs.items():
-            pub.publish(Float64(data=float(self.command(channel, k))))
+            pub.publish(pub.msg_type(data=float(self.command(channel, k))))
 
     def spin_until(self, done, timeout: float) -> bool:
         return spin_until(self.executor, done, timeout)
@@ -160,3 +163,17 @@ def test_a_missing_actuator_topic_is_named_when_the_graph_does_not_connect(start
     assert client.spin_until(lambda: plant.poll() is not None, 30.0), plant.last_lines()
     assert plant.wait(5.0) == 3
     assert f"no node publishes /ship/{missing} and subscribes /ship/odom" in plant.last_lines(50)
+
+
+def test_a_command_publisher_of_the_wrong_type_is_named_as_a_type_mismatch(start_node, client_factory):
+    from std_msgs.msg import Float32
+
+    wrong = ACTUATORS.channels[0].topic
+    client = client_factory(types={wrong: Float32})
+    plant = start_node("plant", plant_params(startup_timeout=3.0))
+    assert client.spin_until(lambda: plant.poll() is not None, 30.0), plant.last_lines()
+    assert plant.wait(5.0) == 3
+    log = plant.last_lines(50)
+    assert f"/ship/vrx_style_driver publish(es) /ship/{wrong} as std_msgs/msg/Float32" in log, log
+    assert "type mismatch: the plant takes std_msgs/msg/Float64" in log, log
+    assert "incompatible QoS" not in log, log

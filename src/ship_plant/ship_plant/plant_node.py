@@ -75,6 +75,11 @@ TIMEOUT_POLICIES = ("hold", "zero", "stop")
 GRAPH_SETTLE_S = 0.2
 
 
+def message_type_name(msg_type: type) -> str:
+    """'std_msgs/msg/Float64' for std_msgs.msg.Float64, as the ROS graph names topic types."""
+    return f"{msg_type.__module__.split('.')[0]}/msg/{msg_type.__name__}"
+
+
 class RunEndedError(Exception):
     """The plant must stop: code is its exit code (PLANT_EXIT_REASONS), the message says why."""
 
@@ -583,6 +588,17 @@ class PlantNode(Node):
                 if not talkers & listeners:
                     missing.append(f"no node publishes {topic} and subscribes {odom_topic}")
                 elif c.subscription.get_publisher_count() == 0:
+                    # DDS matches no writer of another type either: say so, not a QoS guess
+                    expected = message_type_name(c.subscription.msg_type)
+                    wrong = sorted(
+                        (f"{i.node_namespace.rstrip('/')}/{i.node_name}", i.topic_type)
+                        for i in self.get_publishers_info_by_topic(topic)
+                        if i.topic_type != expected
+                    )
+                    if wrong:
+                        as_types = "; ".join(f"{name} publish(es) {topic} as {kind}" for name, kind in wrong)
+                        missing.append(f"{as_types}: type mismatch: the plant takes {expected}")
+                        continue
                     names = ", ".join(sorted(f"{ns.rstrip('/')}/{n}" for ns, n in talkers))
                     missing.append(
                         f"{names} publish(es) {topic} but none matched the plant's reliable reader: "
