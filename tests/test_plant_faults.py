@@ -311,3 +311,58 @@ def test_the_runner_names_the_second_input_publisher_the_plant_stopped_for(tmp_p
     reason = why.split("; the plant logged: ")[0]
     assert "another publisher of /ship/control/wrench" in reason and "odometry or /clock" not in reason, why
     assert "2 publishers of /ship/control/wrench" in why and "/ship/intruder" in why, why
+
+
+def test_a_flood_from_a_second_publisher_under_warn_does_not_stall_the_steps(
+    ros_context, start_node, client_factory
+):
+    """extra_input_publishers: warn; a second control/wrench publisher sends 12,000 NaN wrenches
+    within step 5: the run takes about as long as the same run without the flood (before: 5.7-10 s
+    more, the plant taking about 600 us for each wrench it refused)."""
+    import os
+
+    burst = int(os.environ.get("BURST", "12000"))
+    flooder = Node("flooder", namespace="/ship", context=ros_context)
+    flood_pub = flooder.create_publisher(WrenchStamped, "control/wrench", burst + 100)
+    bad = make_wrench(np.array([np.nan, 0, 0, 0, 0, 0]), Clock().clock)
+
+    def answer(flood: bool):
+        def control(odom):
+            if flood and stamp_to_ns(odom.header.stamp) == 5 * 50_000_000:
+                bad.header.stamp = odom.header.stamp
+                publishing = time.monotonic()
+                for _ in range(burst):
+                    flood_pub.publish(bad)
+                published.append(time.monotonic() - publishing)
+            return [make_wrench(np.array([1e3, 0, 0, 0, 0, 0]), odom.header.stamp)]
+
+        return control
+
+    walls, published = {}, []
+    try:
+        for flood in (False, True):
+            client = client_factory(answer(flood))
+            plant = start_node(
+                "plant",
+                plant_params(
+                    duration=1.0, input_timeout=60.0, extra_input_publishers="warn", startup_timeout=30.0
+                ),
+            )
+            assert client.spin_until(lambda c=client: c.odom, 60.0), plant.last_lines()
+            started = time.monotonic()  # from step 0: the start-up of a process is not the point
+            assert run_to_end(client, plant, timeout=120.0) == 0, plant.last_lines()
+            walls[flood] = time.monotonic() - started
+            _, values = final_status(client)
+            assert values["control_accepted"] == "20" and values["control_missing"] == "0"
+            if flood:  # refused, or (once the step had its good wrench) counted as duplicates
+                refused = int(values.get("control_rejected_non-finite", 0))
+                assert refused + int(values["control_duplicates"]) == burst, values
+            client.close()
+    finally:
+        flooder.destroy_node()
+    print(
+        f"1 s run, from step 0: {walls[False]:.2f} s clean, {walls[True]:.2f} s with {burst} wrenches "
+        f"({published[0]:.2f} s of it the client publishing them before it answers step 5)"
+    )
+    # the plant's share: the client's own publishing (0.7-1.7 s here) holds its answer back
+    assert walls[True] - published[0] <= 2.0 * walls[False] + 2.0, (walls, published)

@@ -11,10 +11,12 @@ import faulthandler
 import math
 import os
 import signal
+import struct
 import sys
 import threading
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 import rclpy
@@ -140,8 +142,52 @@ def make_wrench(tau: Array, stamp: Time, frame_id: str = BODY_FRAME_ID) -> Wrenc
 
 def wrench_rejection(msg: WrenchStamped, values: Array, frame_id: str, max_abs: float) -> str | None:
     """Why a wrench (values = wrench_to_array(msg)) must not be applied, or None if it is good."""
-    if msg.header.frame_id != frame_id:
-        return f"frame_id '{msg.header.frame_id}' is not '{frame_id}'"
+    return wrench_values_rejection(msg.header.frame_id, values, frame_id, max_abs)
+
+
+@dataclass(frozen=True)
+class SerializedWrench:
+    """What the plant reads of a serialized geometry_msgs/WrenchStamped (parse_wrench_stamped)."""
+
+    sec: int
+    nanosec: int
+    frame_id: str
+    values: Array  # (6,) force then torque
+
+    @property
+    def stamp_ns(self) -> int:
+        return self.sec * NS_PER_S + self.nanosec
+
+
+_CDR_ORDER = {b"\x00\x00": ">", b"\x00\x01": "<"}  # encapsulation kind: CDR big / little endian
+
+
+def parse_wrench_stamped(data: bytes) -> SerializedWrench | None:
+    """A serialized (CDR) geometry_msgs/WrenchStamped read without building the message, or None if
+    it is not one.
+
+    Deserializing a WrenchStamped into Python costs about 56 us, twice the plant's handling of
+    it: a flood of wrenches it only counts and refuses was paid mostly in deserialization.
+    Layout (XCDR1, aligned from the end of the 4-byte encapsulation header): int32 sec, uint32
+    nanosec, frame_id (uint32 length with the NUL, bytes), 6 float64 at the next multiple of 8.
+    """
+    order = _CDR_ORDER.get(bytes(data[:2]))
+    if order is None or len(data) < 16:
+        return None
+    sec, nanosec, length = struct.unpack_from(order + "iII", data, 4)
+    end = 16 + length
+    values_at = 4 + ((end - 4 + 7) & ~7)
+    if length == 0 or values_at + 48 > len(data):
+        return None
+    frame_id = bytes(data[16 : end - 1]).decode("utf-8", errors="replace")
+    values = np.frombuffer(data, dtype=order + "f8", count=6, offset=values_at).astype(float)
+    return SerializedWrench(sec, nanosec, frame_id, values)
+
+
+def wrench_values_rejection(frame: str, values: Array, frame_id: str, max_abs: float) -> str | None:
+    """wrench_rejection of a wrench in frame with values."""
+    if frame != frame_id:
+        return f"frame_id '{frame}' is not '{frame_id}'"
     if not all(math.isfinite(v) for v in values):
         return "non-finite component (NaN or Inf)"
     if np.max(np.abs(values)) > max_abs:

@@ -51,11 +51,10 @@ from .interface import (
     fill_odometry,
     make_wrench,
     ns_to_stamp,
+    parse_wrench_stamped,
     run_node,
     spin_until,
-    stamp_to_ns,
-    wrench_rejection,
-    wrench_to_array,
+    wrench_values_rejection,
 )
 from .kinematics import quaternion_to_rotation
 from .state_limits import STATE_LIMITS, beyond_limits
@@ -73,6 +72,10 @@ TIMEOUT_POLICIES = ("hold", "zero", "stop")
 # plant's reader a moment after the plant learnt of it.  The project's own clients wait
 # for that match themselves; this covers any other ROS 2 client.
 GRAPH_SETTLE_S = 0.2
+# How long the plant's wait polls its input readers after taking a message before it hands
+# back to the executor (PlantNode._take_inputs): longer than a flood's gap between messages,
+# short against a step.
+BURST_QUIET_S = 0.0005
 
 
 def message_type_name(msg_type: type) -> str:
@@ -179,7 +182,7 @@ class PlantNode(Node):
             if channel.kind == "wrench":
                 callback = lambda msg, c=channel: self._on_wrench(c, msg)  # noqa: E731
                 channel.subscription = self.create_subscription(
-                    WrenchStamped, channel.topic, callback, ALL_READER_QOS
+                    WrenchStamped, channel.topic, callback, ALL_READER_QOS, raw=True
                 )
             else:
                 callback = lambda msg, c=channel: self._on_command(c, msg)  # noqa: E731
@@ -318,12 +321,17 @@ class PlantNode(Node):
             raise ValueError(f"parameter 'required_inputs': unknown input(s) {sorted(unknown)}")
 
     # --- inputs ---------------------------------------------------------------------------
-    def _on_wrench(self, channel: InputChannel, msg: WrenchStamped) -> None:
+    def _on_wrench(self, channel: InputChannel, data: bytes) -> None:
         """Accept the first valid wrench of the awaited step; count and (throttled) log the rest.
 
-        Cheap on the reject path, so a flood of bad wrenches costs no good input.
+        Cheap on the reject path, so a flood of bad wrenches costs no good input: the wrench
+        arrives serialized and is read in place (parse_wrench_stamped), never deserialized.
         """
-        stamp_ns = stamp_to_ns(msg.header.stamp)
+        msg = parse_wrench_stamped(data)
+        if msg is None:
+            self._reject(channel, "malformed", "not a serialized geometry_msgs/WrenchStamped")
+            return
+        stamp_ns = msg.stamp_ns
         if self.mode == "lockstep" and stamp_ns == channel.stamp_ns:  # the step already has its wrench
             self._duplicate(channel, stamp_ns)
             return
@@ -331,12 +339,11 @@ class PlantNode(Node):
             self._reject(
                 channel,
                 "stamp",
-                f"stamp {msg.header.stamp.sec}.{msg.header.stamp.nanosec:09d} s is not the awaited step "
-                f"{self.awaited_ns * 1e-9:.9f} s",
+                f"stamp {msg.sec}.{msg.nanosec:09d} s is not the awaited step {self.awaited_ns * 1e-9:.9f} s",
             )
             return
-        values = wrench_to_array(msg)
-        reason = wrench_rejection(msg, values, self.body_frame_id, self.max_abs_wrench)
+        values = msg.values
+        reason = wrench_values_rejection(msg.frame_id, values, self.body_frame_id, self.max_abs_wrench)
         if reason is not None:
             self._reject(channel, reason.split(" ", 1)[0], reason)
             return
@@ -636,7 +643,11 @@ class PlantNode(Node):
                 break
             timeout = self.startup_timeout if self.step == 0 else self.input_timeout
             # a foreign publisher ends the wait at once, not after input_timeout
-            spin_until(executor, lambda: self._all_inputs_arrived() or self._foreign_publishers(), timeout)
+            spin_until(
+                executor,
+                lambda: self._take_inputs() or self._all_inputs_arrived() or self._foreign_publishers(),
+                timeout,
+            )
             self.check_sole_publisher()
             if SHUTDOWN.is_set():
                 break
@@ -668,6 +679,37 @@ class PlantNode(Node):
                 )
             self.awaited_ns = -1
             self.integrate()
+
+    def _take_inputs(self, limit_s: float = 0.05) -> bool:
+        """Take what is queued in the input readers, each message handled as the executor would;
+        False (the wait goes on).
+
+        The executor hands over one message per spin_once, and its round costs about 250 us,
+        ten times the plant's handling of a wrench it refuses: a flood of 12,000 wrenches
+        stalled the steps for 5-10 s.  Once a message was taken here, the readers are polled
+        until BURST_QUIET_S passes without one (a flood's next is 60-80 us behind), until the
+        step has all it waits for, or until limit_s (the wait's own deadline is then checked
+        again).  Nothing queued: back to the executor at once.
+        """
+        deadline = time.monotonic() + limit_s
+        quiet_until = None
+        while not self._all_inputs_arrived() and time.monotonic() < deadline:
+            taken = 0
+            for channel in self.inputs.values():
+                sub = channel.subscription
+                while not self._all_inputs_arrived() and time.monotonic() < deadline:
+                    with sub.handle:
+                        message = sub.handle.take_message(sub.msg_type, sub.raw)
+                    if message is None:
+                        break
+                    taken += 1
+                    sub.callback(message[0])
+            now = time.monotonic()
+            if taken:
+                quiet_until = now + BURST_QUIET_S
+            elif quiet_until is None or now >= quiet_until:
+                break
+        return False
 
     def _all_inputs_arrived(self) -> bool:
         return all(c.stamp_ns == self.awaited_ns for c in self.required)
