@@ -34,12 +34,15 @@ def command_for(channel, k: int) -> float:
 class VrxStyleClient:
     """Answers each odometry with one Float64 per actuator topic (command(channel, k))."""
 
-    def __init__(self, context, command=command_for, skip: str | None = None, types=None) -> None:
-        """skip: a topic not published; types: {topic: message type} instead of Float64."""
+    def __init__(
+        self, context, command=command_for, skip: str | None = None, types=None, second=None
+    ) -> None:
+        """skip: a topic not published; types: {topic: message type} instead of Float64;
+        second(channel, k): a second command published right after each first one."""
         self.node = Node("vrx_style_driver", namespace="/ship", context=context)
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
-        self.command = command
+        self.command, self.second = command, second
         self.pubs = {
             c: self.node.create_publisher((types or {}).get(c.topic, Float64), c.topic, 10)
             for c in ACTUATORS.channels
@@ -57,6 +60,8 @@ class VrxStyleClient:
         self.odom.append(msg)
         for channel, pub in self.pubs.items():
             pub.publish(pub.msg_type(data=float(self.command(channel, k))))
+            if self.second is not None:
+                pub.publish(pub.msg_type(data=float(self.second(channel, k))))
 
     def spin_until(self, done, timeout: float) -> bool:
         return spin_until(self.executor, done, timeout)
@@ -137,6 +142,38 @@ def test_commands_go_through_each_actuators_lag_rate_limit_and_bounds(start_node
         name = f"{c.actuator}_{c.quantity}"
         assert int(final[f"{name}_accepted"]) == steps
         assert int(final[f"{name}_clipped"]) == (steps if c.quantity == "thrust" and c.maximum > 0 else 0)
+
+
+def poison_for(channel, k: int) -> float:
+    """A second command unlike the first: full astern, or the rudder hard the other way."""
+    return channel.minimum if channel.quantity == "thrust" else -0.3
+
+
+def test_a_second_command_in_a_step_is_a_counted_duplicate_not_the_next_steps(start_node, client_factory):
+    """A stranger's client answers each odometry twice on every topic, the second a poison: the
+    first command of each step is applied, every second one counted in /diagnostics, none
+    taken for the next step.  Before: a second command the plant had not taken when it stepped
+    was the next step's first, and from then on every command was a step late (the poison
+    applied in 39 of 40 steps)."""
+    client = client_factory(second=poison_for)
+    plant = start_node("plant", plant_params())
+    assert run_to_end(client, plant) == 0, plant.last_lines()
+    steps = round(2.0 / DT)
+    assert len(client.delivered) == steps
+    expected = ACTUATORS.initial()
+    poisoned = []
+    for k, msg in enumerate(client.delivered):
+        expected = ACTUATORS.respond(expected, np.array([command_for(c, k) for c in ACTUATORS.channels]), DT)
+        if not np.allclose(joint_values(msg), expected, rtol=0, atol=1e-12):
+            poisoned.append(k)
+            expected = joint_values(msg)  # from here on, against what was delivered
+    final = client.final_diagnostics()
+    names = [f"{c.actuator}_{c.quantity}" for c in ACTUATORS.channels]
+    counts = {n: (int(final[f"{n}_accepted"]), int(final[f"{n}_duplicates"])) for n in names}
+    print(f"steps a second command reached: {len(poisoned)} of {steps}; (accepted, duplicates) {counts}")
+    assert not poisoned, (poisoned, counts)
+    assert all(counted == (steps, steps) for counted in counts.values()), counts
+    assert "second command for step" in plant.last_lines(200)
 
 
 def test_a_non_finite_command_is_rejected_by_name_and_the_run_goes_on(start_node, client_factory):

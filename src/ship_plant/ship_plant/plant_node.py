@@ -7,8 +7,10 @@ Real time: steps on a wall-clock timer with the latest wrenches.
 control_input 'actuators' replaces the control wrench by actuator commands, VRX's way: one
 std_msgs/Float64 per thrust and per angle (thrusters/<name>/thrust, thrusters/<name>/pos),
 the set and its limits from actuator_file (ship_plant.actuators).  A Float64 has no stamp:
-in lockstep the first command on each topic after step k's odometry is step k's.  The plant
-applies each actuator's lag, rate limit and bounds, and publishes what they delivered.
+in lockstep the first command on each topic after step k's odometry is step k's, and one
+that reached the plant before it never is (a second command of step k-1 is a counted
+duplicate).  The plant applies each actuator's lag, rate limit and bounds, and publishes
+what they delivered.
 
 Every ending says why, by the exit code (interface.PLANT_EXIT_REASONS) and one log line
 "stopped at t = X s of D s: <reason>": the plant checks its own state every step, ends
@@ -76,6 +78,10 @@ GRAPH_SETTLE_S = 0.2
 # back to the executor (PlantNode._take_inputs): longer than a flood's gap between messages,
 # short against a step.
 BURST_QUIET_S = 0.0005
+# Once a client sent two commands in a step: the quiet the plant waits for before each step,
+# and the most it waits (PlantNode._wait_for_trailing_commands).
+COMMAND_GRACE_S = 0.003
+COMMAND_GRACE_MAX_S = 0.02
 
 
 def message_type_name(msg_type: type) -> str:
@@ -167,6 +173,8 @@ class PlantNode(Node):
         self.x = make_state(p["initial_pose"], p["initial_velocity"])
         self.step = 0
         self.awaited_ns = -1  # lockstep: the stamp the plant is waiting for, -1 when not waiting
+        self.extra_commands_seen = False  # a second actuator command in a step, once
+        self.last_command_wall = -math.inf  # monotonic time the latest actuator command arrived
 
         self.rho = float(self.model.vessel["rho_water"])
         self.inputs = {
@@ -370,6 +378,7 @@ class PlantNode(Node):
         """An actuator command (std_msgs/Float64: no stamp).  Lockstep: the first valid command
         on a topic after the plant published step k's odometry is step k's; later ones in the
         same step are duplicates.  Real time: the latest is applied."""
+        self.last_command_wall = time.monotonic()
         if self.mode == "lockstep" and self.awaited_ns < 0:
             self._reject(
                 channel, "unawaited", "no step is waiting for a command (before step 0 or after the end)"
@@ -390,12 +399,46 @@ class PlantNode(Node):
         channel.received_wall = time.monotonic()
         channel.accepted += 1
 
+    def _take_earlier_commands(self, limit_s: float = 1.0) -> None:
+        """Lockstep, just before step k's odometry is published: take every actuator command
+        already in the plant's readers (at most limit_s of them).
+
+        None of them can answer step k: a std_msgs/Float64 has no stamp, and what reached the
+        plant before step k's odometry was sent before it.  A second command of step k-1 is a
+        counted duplicate; one for a step that went on without it (input_timeout) is rejected
+        as late; one before step 0 as unawaited.  Left to the executor, the first of them was
+        taken as step k's command (a client sending two per step: the second applied in 39 of
+        40 steps).  A command that reaches the plant after step k's odometry is step k's.
+        """
+        if self.actuators is None:
+            return
+        previous_ns = self.t_ns() - self.dt_ns if self.step > 0 else -1
+        deadline = time.monotonic() + limit_s
+        for channel in self.inputs.values():
+            sub = channel.subscription
+            while channel.kind == "command" and time.monotonic() < deadline:
+                with sub.handle:
+                    if sub.handle.take_message(sub.msg_type, sub.raw) is None:
+                        break
+                if previous_ns < 0:
+                    self._reject(channel, "unawaited", "sent before step 0's odometry")
+                elif channel.stamp_ns == previous_ns:
+                    self._duplicate(channel, previous_ns)
+                else:
+                    self._reject(
+                        channel,
+                        "late",
+                        f"arrived after step t = {previous_ns * 1e-9:.3f} s went on without it "
+                        f"(input_timeout = {self.input_timeout} s), before the next odometry",
+                    )
+
     def _duplicate(self, channel: InputChannel, stamp_ns: int) -> None:
         channel.duplicates += 1
+        self.extra_commands_seen = self.extra_commands_seen or channel.kind == "command"
         self.logs.warning(
             f"{channel.name}:duplicate",
             self.t_ns(),
-            f"second wrench for step t = {stamp_ns * 1e-9:.3f} s on "
+            f"second {channel.kind} for step t = {stamp_ns * 1e-9:.3f} s on "
             f"{self.resolve_topic_name(channel.topic)}: the first one is applied",
         )
 
@@ -637,6 +680,7 @@ class PlantNode(Node):
 
     def run_lockstep(self, executor) -> None:
         while not SHUTDOWN.is_set():
+            self._take_earlier_commands()
             self.awaited_ns = self.t_ns()  # foreign publishers: checked at the end of each wait below
             self.publish_state()
             if self.finished():
@@ -677,8 +721,27 @@ class PlantNode(Node):
                     f"(max_missing_steps = {self.max_missing_steps}, input_timeout = {self.input_timeout} s)"
                     + (f"; {rejected}" if rejected else ""),
                 )
+            if self.extra_commands_seen and not late:
+                self._wait_for_trailing_commands(executor)
             self.awaited_ns = -1
             self.integrate()
+
+    def _wait_for_trailing_commands(self, executor) -> None:
+        """Once a client was seen sending a second command in a step: before stepping, wait
+        (blocked, at most COMMAND_GRACE_MAX_S) until COMMAND_GRACE_S passes without a command.
+
+        A command cannot answer the next odometry before it is published, so each one that
+        comes now is a counted duplicate of this step.  Blocked, not polling: waking for the
+        client's first command the plant may have taken the CPU the client needs to send its
+        second (measured: the second landed after the next odometry in 0-23 of 40 steps).
+        """
+        end = time.monotonic() + COMMAND_GRACE_MAX_S
+        spin_until(
+            executor,
+            lambda: time.monotonic() - self.last_command_wall >= COMMAND_GRACE_S or time.monotonic() >= end,
+            COMMAND_GRACE_MAX_S + 0.01,
+            poll_s=COMMAND_GRACE_S,
+        )
 
     def _take_inputs(self, limit_s: float = 0.05) -> bool:
         """Take what is queued in the input readers, each message handled as the executor would;
