@@ -205,8 +205,8 @@ def earlier_run(tmp_path_factory):
     return out, snapshot(out)
 
 
-def cli(*args: str, **kwargs) -> subprocess.CompletedProcess:
-    return subprocess.run([*CLI, *args], capture_output=True, text=True, timeout=120, **kwargs)
+def cli(*args: str, timeout: float = 120, **kwargs) -> subprocess.CompletedProcess:
+    return subprocess.run([*CLI, *args], capture_output=True, text=True, timeout=timeout, **kwargs)
 
 
 def assert_refused(done: subprocess.CompletedProcess, message: str, code: int = 2) -> None:
@@ -320,6 +320,46 @@ def test_bad_run_input_is_one_line_before_anything_starts(tmp_path, earlier_run,
     assert snapshot(earlier_run[0]) == earlier_run[1]
 
 
+def alias_bomb(levels: int = 9, width: int = 9) -> str:
+    """A plant parameter of `levels` levels of `width` aliases each ("billion laughs"): a few
+    hundred bytes that expand to width**levels values (9**9: 387 million)."""
+    lines = ["/**/plant:", "  ros__parameters:", "    l0: &l0 [" + ", ".join(["0.0"] * width) + "]"]
+    lines += [f"    l{i}: &l{i} [" + ", ".join([f"*l{i - 1}"] * width) + "]" for i in range(1, levels)]
+    return "\n".join([*lines, f"    initial_pose: *l{levels - 1}", ""])
+
+
+REFUSED_WITHIN_S = 2.0  # the CLI refuses a missing file in 0.4-0.5 s here (load 5 on 2 cores)
+
+
+@pytest.mark.parametrize(
+    "text,message",
+    [
+        (alias_bomb(), "parameter(s) 'l5', 'l6', 'l7', 'l8', 'initial_pose': each expands to more than"),
+        (
+            "/**/plant:\n  ros__parameters:\n    initial_pose: &p [1.0, *p]\n",
+            "parameter 'initial_pose': contains itself",
+        ),
+        (
+            "/**/plant:\n  ros__parameters:\n    wind: &w {speed: 1.0, again: *w}\n",
+            "parameter 'wind.again': contains itself",
+        ),
+    ],
+    ids=["billion-laughs", "list-in-itself", "map-in-itself"],
+)
+def test_a_yaml_alias_bomb_is_refused_at_once_naming_the_parameter(tmp_path, text, message):
+    bomb = tmp_path / "bomb.yaml"
+    bomb.write_text(text)
+    out = tmp_path / "out"
+    started = time.monotonic()
+    try:  # on timeout subprocess.run kills the runner (SIGKILL: a run notes SIGTERM and goes on)
+        done = cli("run", str(bomb), "--out", str(out), timeout=REFUSED_WITHIN_S)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"ship-sim run {bomb.name} still running after {REFUSED_WITHIN_S} s")
+    print(f"refused in {time.monotonic() - started:.2f} s")
+    assert_refused(done, f"scenario {bomb}: node 'plant': {message}")
+    assert not out.exists()
+
+
 def test_out_that_cannot_be_written_is_refused(tmp_path):
     (tmp_path / "a_file").write_text("mine")
     assert_refused(cli("run", SCENARIO, "--out", str(tmp_path / "a_file")), "is a file, not a folder")
@@ -414,6 +454,20 @@ except (KeyboardInterrupt, ExternalShutdownException):
 '''
 
 
+def test_node_option_refuses_the_plant_naming_the_nodes_it_takes(tmp_path):
+    """The plant steps the run and its exit code decides it: a program of yours cannot be it."""
+    script = tmp_path / "my_plant.py"
+    script.write_text("import time\ntime.sleep(3600)\n")
+    out = tmp_path / "run"
+    try:  # before the check a run started and waited for the program (nothing printed for 100 s)
+        done = cli("run", SCENARIO, "--node", f"plant={script}", "--out", str(out), timeout=30)
+    except subprocess.TimeoutExpired:
+        pytest.fail("ship-sim run --node plant=... still running after 30 s")
+    assert_refused(done, f"--node plant={script}: the plant cannot be a program of yours")
+    assert "--node takes controller, disturbance, recorder" in done.stderr
+    assert not out.exists()
+
+
 def test_node_option_runs_a_program_of_the_users_as_the_controller(tmp_path):
     script = tmp_path / "zero_controller.py"
     script.write_text(STAND_IN)
@@ -433,3 +487,5 @@ def test_node_option_runs_a_program_of_the_users_as_the_controller(tmp_path):
     assert counts.get("/ship/control/analysis", 0) == 0  # the stand-in publishes none
     assert took < 90
     assert json.loads((out / "metrics.json").read_text())["control/wrench_norm"]["peak"] == 0.0
+    # the analysis draws no legend where nothing is labelled (force_norms.png: no Q^c, Q^u here)
+    assert "No artists with labels found" not in done.stderr, done.stderr

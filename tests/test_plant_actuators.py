@@ -35,13 +35,19 @@ def command_for(channel, k: int) -> float:
 class VrxStyleClient:
     """Answers each odometry with one Float64 per actuator topic (command(channel, k))."""
 
-    def __init__(self, context, command=command_for, skip: str | None = None) -> None:
+    def __init__(
+        self, context, command=command_for, skip: str | None = None, types=None, second=None
+    ) -> None:
+        """skip: a topic not published; types: {topic: message type} instead of Float64;
+        second(channel, k): a second command published right after each first one."""
         self.node = Node("vrx_style_driver", namespace="/ship", context=context)
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
-        self.command = command
+        self.command, self.second = command, second
         self.pubs = {
-            c: self.node.create_publisher(Float64, c.topic, 10) for c in ACTUATORS.channels if c.topic != skip
+            c: self.node.create_publisher((types or {}).get(c.topic, Float64), c.topic, 10)
+            for c in ACTUATORS.channels
+            if c.topic != skip
         }
         self.odom: list[Odometry] = []
         self.delivered: list[JointState] = []
@@ -54,7 +60,9 @@ class VrxStyleClient:
         k = len(self.odom)
         self.odom.append(msg)
         for channel, pub in self.pubs.items():
-            pub.publish(Float64(data=float(self.command(channel, k))))
+            pub.publish(pub.msg_type(data=float(self.command(channel, k))))
+            if self.second is not None:
+                pub.publish(pub.msg_type(data=float(self.second(channel, k))))
 
     def spin_until(self, done, timeout: float) -> bool:
         return spin_until(self.executor, done, timeout)
@@ -137,6 +145,38 @@ def test_commands_go_through_each_actuators_lag_rate_limit_and_bounds(start_node
         assert int(final[f"{name}_clipped"]) == (steps if c.quantity == "thrust" and c.maximum > 0 else 0)
 
 
+def poison_for(channel, k: int) -> float:
+    """A second command unlike the first: full astern, or the rudder hard the other way."""
+    return channel.minimum if channel.quantity == "thrust" else -0.3
+
+
+def test_a_second_command_in_a_step_is_a_counted_duplicate_not_the_next_steps(start_node, client_factory):
+    """A stranger's client answers each odometry twice on every topic, the second a poison: the
+    first command of each step is applied, every second one counted in /diagnostics, none
+    taken for the next step.  Before: a second command the plant had not taken when it stepped
+    was the next step's first, and from then on every command was a step late (the poison
+    applied in 39 of 40 steps)."""
+    client = client_factory(second=poison_for)
+    plant = start_node("plant", plant_params())
+    assert run_to_end(client, plant) == 0, plant.last_lines()
+    steps = round(2.0 / DT)
+    assert len(client.delivered) == steps
+    expected = ACTUATORS.initial()
+    poisoned = []
+    for k, msg in enumerate(client.delivered):
+        expected = ACTUATORS.respond(expected, np.array([command_for(c, k) for c in ACTUATORS.channels]), DT)
+        if not np.allclose(joint_values(msg), expected, rtol=0, atol=1e-12):
+            poisoned.append(k)
+            expected = joint_values(msg)  # from here on, against what was delivered
+    final = client.final_diagnostics()
+    names = [f"{c.actuator}_{c.quantity}" for c in ACTUATORS.channels]
+    counts = {n: (int(final[f"{n}_accepted"]), int(final[f"{n}_duplicates"])) for n in names}
+    print(f"steps a second command reached: {len(poisoned)} of {steps}; (accepted, duplicates) {counts}")
+    assert not poisoned, (poisoned, counts)
+    assert all(counted == (steps, steps) for counted in counts.values()), counts
+    assert "second command for step" in plant.last_lines(200)
+
+
 def test_a_non_finite_command_is_rejected_by_name_and_the_run_goes_on(start_node, client_factory):
     bad = ACTUATORS.channels[0]
 
@@ -161,3 +201,17 @@ def test_a_missing_actuator_topic_is_named_when_the_graph_does_not_connect(start
     assert client.spin_until(lambda: plant.poll() is not None, 30.0), plant.last_lines()
     assert plant.wait(5.0) == 3
     assert f"no node publishes /ship/{missing} and subscribes /ship/odom" in plant.last_lines(50)
+
+
+def test_a_command_publisher_of_the_wrong_type_is_named_as_a_type_mismatch(start_node, client_factory):
+    from std_msgs.msg import Float32
+
+    wrong = ACTUATORS.channels[0].topic
+    client = client_factory(types={wrong: Float32})
+    plant = start_node("plant", plant_params(startup_timeout=3.0))
+    assert client.spin_until(lambda: plant.poll() is not None, 30.0), plant.last_lines()
+    assert plant.wait(5.0) == 3
+    log = plant.last_lines(50)
+    assert f"/ship/vrx_style_driver publish(es) /ship/{wrong} as std_msgs/msg/Float32" in log, log
+    assert "type mismatch: the plant takes std_msgs/msg/Float64" in log, log
+    assert "incompatible QoS" not in log, log

@@ -368,8 +368,11 @@ def plant_failure(code: int | None, at: str, log_tail: str = "") -> str:
     else:
         reason = f"{PLANT_EXIT_REASONS.get(code, f'exited with code {code}')} (exit code {code})"
     own = [line for line in log_tail.splitlines() if "stopped at t =" in line]
-    said = f"; the plant logged: {own[-1].split(': ', 1)[-1].strip()}" if own else ""
-    return f"stopped at {at}: {reason}{said}"
+    said = own[-1].split(": ", 1)[-1].strip() if own else ""
+    if code == 8 and (topic := re.search(r"publishers? of (/\S+)", said)):
+        # exit 8 covers odometry, /clock and the inputs: say which one, as the plant did
+        reason = f"another publisher of {topic.group(1)} on the domain (exit code 8)"
+    return f"stopped at {at}: {reason}" + (f"; the plant logged: {said}" if said else "")
 
 
 def _exit_text(code: int | None) -> str:
@@ -469,6 +472,12 @@ def check_options(
             f"(0-{MAX_SAFE_DOMAIN} are clear of Linux's ephemeral ports)"
         )
     for name, program in programs.items():
+        if name == "plant":  # the runner supervises the plant and judges the run by its exit code
+            takes = ", ".join(n for n in scenario.nodes if n != "plant") or "no node of this scenario"
+            raise RunError(
+                f"--node plant={' '.join(program)}: the plant cannot be a program of yours (it steps the "
+                f"run and its exit code decides it); --node takes {takes}"
+            )
         if name not in scenario.nodes:
             raise RunError(
                 f"--node {name}=...: scenario {scenario.path} has no node '{name}' "

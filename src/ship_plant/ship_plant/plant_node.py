@@ -7,8 +7,10 @@ Real time: steps on a wall-clock timer with the latest wrenches.
 control_input 'actuators' replaces the control wrench by actuator commands, VRX's way: one
 std_msgs/Float64 per thrust and per angle (thrusters/<name>/thrust, thrusters/<name>/pos),
 the set and its limits from actuator_file (ship_plant.actuators).  A Float64 has no stamp:
-in lockstep the first command on each topic after step k's odometry is step k's.  The plant
-applies each actuator's lag, rate limit and bounds, and publishes what they delivered.
+in lockstep the first command on each topic after step k's odometry is step k's, and one
+that reached the plant before it never is (a second command of step k-1 is a counted
+duplicate).  The plant applies each actuator's lag, rate limit and bounds, and publishes
+what they delivered.
 
 Every ending says why, by the exit code (ship_graph.lifecycle.PLANT_EXIT_REASONS) and one log line
 "stopped at t = X s of D s: <reason>": the plant checks its own state every step, ends
@@ -37,9 +39,8 @@ from ship_graph.messages import (
     fill_odometry,
     make_wrench,
     ns_to_stamp,
-    stamp_to_ns,
-    wrench_rejection,
-    wrench_to_array,
+    parse_wrench_stamped,
+    wrench_values_rejection,
 )
 from ship_graph.parameters import declare
 from ship_graph.topics import (
@@ -72,6 +73,19 @@ TIMEOUT_POLICIES = ("hold", "zero", "stop")
 # plant's reader a moment after the plant learnt of it.  The project's own clients wait
 # for that match themselves; this covers any other ROS 2 client.
 GRAPH_SETTLE_S = 0.2
+# How long the plant's wait polls its input readers after taking a message before it hands
+# back to the executor (PlantNode._take_inputs): longer than a flood's gap between messages,
+# short against a step.
+BURST_QUIET_S = 0.0005
+# Once a client sent two commands in a step: the quiet the plant waits for before each step,
+# and the most it waits (PlantNode._wait_for_trailing_commands).
+COMMAND_GRACE_S = 0.003
+COMMAND_GRACE_MAX_S = 0.02
+
+
+def message_type_name(msg_type: type) -> str:
+    """'std_msgs/msg/Float64' for std_msgs.msg.Float64, as the ROS graph names topic types."""
+    return f"{msg_type.__module__.split('.')[0]}/msg/{msg_type.__name__}"
 
 
 class RunEndedError(Exception):
@@ -159,6 +173,8 @@ class PlantNode(Node):
         self.x = make_state(p["initial_pose"], p["initial_velocity"])
         self.step = 0
         self.awaited_ns = -1  # lockstep: the stamp the plant is waiting for, -1 when not waiting
+        self.extra_commands_seen = False  # a second actuator command in a step, once
+        self.last_command_wall = -math.inf  # monotonic time the latest actuator command arrived
 
         self.rho = float(self.model.vessel["rho_water"])
         self.inputs = {
@@ -174,7 +190,7 @@ class PlantNode(Node):
             if channel.kind == "wrench":
                 callback = lambda msg, c=channel: self._on_wrench(c, msg)  # noqa: E731
                 channel.subscription = self.create_subscription(
-                    WrenchStamped, channel.topic, callback, ALL_READER_QOS
+                    WrenchStamped, channel.topic, callback, ALL_READER_QOS, raw=True
                 )
             else:
                 callback = lambda msg, c=channel: self._on_command(c, msg)  # noqa: E731
@@ -313,12 +329,17 @@ class PlantNode(Node):
             raise ValueError(f"parameter 'required_inputs': unknown input(s) {sorted(unknown)}")
 
     # --- inputs ---------------------------------------------------------------------------
-    def _on_wrench(self, channel: InputChannel, msg: WrenchStamped) -> None:
+    def _on_wrench(self, channel: InputChannel, data: bytes) -> None:
         """Accept the first valid wrench of the awaited step; count and (throttled) log the rest.
 
-        Cheap on the reject path, so a flood of bad wrenches costs no good input.
+        Cheap on the reject path, so a flood of bad wrenches costs no good input: the wrench
+        arrives serialized and is read in place (parse_wrench_stamped), never deserialized.
         """
-        stamp_ns = stamp_to_ns(msg.header.stamp)
+        msg = parse_wrench_stamped(data)
+        if msg is None:
+            self._reject(channel, "malformed", "not a serialized geometry_msgs/WrenchStamped")
+            return
+        stamp_ns = msg.stamp_ns
         if self.mode == "lockstep" and stamp_ns == channel.stamp_ns:  # the step already has its wrench
             self._duplicate(channel, stamp_ns)
             return
@@ -326,12 +347,11 @@ class PlantNode(Node):
             self._reject(
                 channel,
                 "stamp",
-                f"stamp {msg.header.stamp.sec}.{msg.header.stamp.nanosec:09d} s is not the awaited step "
-                f"{self.awaited_ns * 1e-9:.9f} s",
+                f"stamp {msg.sec}.{msg.nanosec:09d} s is not the awaited step {self.awaited_ns * 1e-9:.9f} s",
             )
             return
-        values = wrench_to_array(msg)
-        reason = wrench_rejection(msg, values, self.body_frame_id, self.max_abs_wrench)
+        values = msg.values
+        reason = wrench_values_rejection(msg.frame_id, values, self.body_frame_id, self.max_abs_wrench)
         if reason is not None:
             self._reject(channel, reason.split(" ", 1)[0], reason)
             return
@@ -358,6 +378,7 @@ class PlantNode(Node):
         """An actuator command (std_msgs/Float64: no stamp).  Lockstep: the first valid command
         on a topic after the plant published step k's odometry is step k's; later ones in the
         same step are duplicates.  Real time: the latest is applied."""
+        self.last_command_wall = time.monotonic()
         if self.mode == "lockstep" and self.awaited_ns < 0:
             self._reject(
                 channel, "unawaited", "no step is waiting for a command (before step 0 or after the end)"
@@ -378,12 +399,46 @@ class PlantNode(Node):
         channel.received_wall = time.monotonic()
         channel.accepted += 1
 
+    def _take_earlier_commands(self, limit_s: float = 1.0) -> None:
+        """Lockstep, just before step k's odometry is published: take every actuator command
+        already in the plant's readers (at most limit_s of them).
+
+        None of them can answer step k: a std_msgs/Float64 has no stamp, and what reached the
+        plant before step k's odometry was sent before it.  A second command of step k-1 is a
+        counted duplicate; one for a step that went on without it (input_timeout) is rejected
+        as late; one before step 0 as unawaited.  Left to the executor, the first of them was
+        taken as step k's command (a client sending two per step: the second applied in 39 of
+        40 steps).  A command that reaches the plant after step k's odometry is step k's.
+        """
+        if self.actuators is None:
+            return
+        previous_ns = self.t_ns() - self.dt_ns if self.step > 0 else -1
+        deadline = time.monotonic() + limit_s
+        for channel in self.inputs.values():
+            sub = channel.subscription
+            while channel.kind == "command" and time.monotonic() < deadline:
+                with sub.handle:
+                    if sub.handle.take_message(sub.msg_type, sub.raw) is None:
+                        break
+                if previous_ns < 0:
+                    self._reject(channel, "unawaited", "sent before step 0's odometry")
+                elif channel.stamp_ns == previous_ns:
+                    self._duplicate(channel, previous_ns)
+                else:
+                    self._reject(
+                        channel,
+                        "late",
+                        f"arrived after step t = {previous_ns * 1e-9:.3f} s went on without it "
+                        f"(input_timeout = {self.input_timeout} s), before the next odometry",
+                    )
+
     def _duplicate(self, channel: InputChannel, stamp_ns: int) -> None:
         channel.duplicates += 1
+        self.extra_commands_seen = self.extra_commands_seen or channel.kind == "command"
         self.logs.warning(
             f"{channel.name}:duplicate",
             self.t_ns(),
-            f"second wrench for step t = {stamp_ns * 1e-9:.3f} s on "
+            f"second {channel.kind} for step t = {stamp_ns * 1e-9:.3f} s on "
             f"{self.resolve_topic_name(channel.topic)}: the first one is applied",
         )
 
@@ -528,10 +583,7 @@ class PlantNode(Node):
             for c in self.required:
                 if c.subscription.get_publisher_count() > 1:
                     topic = self.resolve_topic_name(c.topic)
-                    names = sorted(
-                        f"{i.node_namespace.rstrip('/')}/{i.node_name}"
-                        for i in self.get_publishers_info_by_topic(topic)
-                    )
+                    names = self._publisher_names(topic)
                     raise RunEndedError(
                         8,
                         f"{c.subscription.get_publisher_count()} publishers of {topic} ({', '.join(names)}): "
@@ -540,14 +592,7 @@ class PlantNode(Node):
         self._foreign_publishers()
         for topic in self._own_topics:
             if topic == self._foreign_topic:  # the names only when it fails
-                for _ in range(20):  # discovery may not know the stranger's name yet: up to 1 s
-                    if not any("_UNKNOWN_" in i.node_name for i in self.get_publishers_info_by_topic(topic)):
-                        break
-                    time.sleep(0.05)
-                names = sorted(
-                    f"{i.node_namespace.rstrip('/')}/{i.node_name}"
-                    for i in self.get_publishers_info_by_topic(topic)
-                )
+                names = self._publisher_names(topic)
                 if self.get_fully_qualified_name() in names:
                     names.remove(self.get_fully_qualified_name())  # this plant, once
                 others = names or ["a node that has left already"]
@@ -557,6 +602,16 @@ class PlantNode(Node):
                     f"{self.context.get_domain_id()}: {', '.join(others) or 'a node without a name'}; "
                     "the plant must be the only one (two runs on one domain?)",
                 )
+
+    def _publisher_names(self, topic: str) -> list[str]:
+        """The publishers of topic by node name, sorted; only when the run fails for them."""
+        for _ in range(20):  # discovery may not know a stranger's name yet: up to 1 s
+            if not any("_UNKNOWN_" in i.node_name for i in self.get_publishers_info_by_topic(topic)):
+                break
+            time.sleep(0.05)
+        return sorted(
+            f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in self.get_publishers_info_by_topic(topic)
+        )
 
     def finished(self) -> bool:
         return self.duration_ns > 0 and self.t_ns() >= self.duration_ns
@@ -583,6 +638,17 @@ class PlantNode(Node):
                 if not talkers & listeners:
                     missing.append(f"no node publishes {topic} and subscribes {odom_topic}")
                 elif c.subscription.get_publisher_count() == 0:
+                    # DDS matches no writer of another type either: say so, not a QoS guess
+                    expected = message_type_name(c.subscription.msg_type)
+                    wrong = sorted(
+                        (f"{i.node_namespace.rstrip('/')}/{i.node_name}", i.topic_type)
+                        for i in self.get_publishers_info_by_topic(topic)
+                        if i.topic_type != expected
+                    )
+                    if wrong:
+                        as_types = "; ".join(f"{name} publish(es) {topic} as {kind}" for name, kind in wrong)
+                        missing.append(f"{as_types}: type mismatch: the plant takes {expected}")
+                        continue
                     names = ", ".join(sorted(f"{ns.rstrip('/')}/{n}" for ns, n in talkers))
                     missing.append(
                         f"{names} publish(es) {topic} but none matched the plant's reliable reader: "
@@ -614,13 +680,18 @@ class PlantNode(Node):
 
     def run_lockstep(self, executor) -> None:
         while not SHUTDOWN.is_set():
+            self._take_earlier_commands()
             self.awaited_ns = self.t_ns()  # foreign publishers: checked at the end of each wait below
             self.publish_state()
             if self.finished():
                 break
             timeout = self.startup_timeout if self.step == 0 else self.input_timeout
             # a foreign publisher ends the wait at once, not after input_timeout
-            spin_until(executor, lambda: self._all_inputs_arrived() or self._foreign_publishers(), timeout)
+            spin_until(
+                executor,
+                lambda: self._take_inputs() or self._all_inputs_arrived() or self._foreign_publishers(),
+                timeout,
+            )
             self.check_sole_publisher()
             if SHUTDOWN.is_set():
                 break
@@ -650,8 +721,58 @@ class PlantNode(Node):
                     f"(max_missing_steps = {self.max_missing_steps}, input_timeout = {self.input_timeout} s)"
                     + (f"; {rejected}" if rejected else ""),
                 )
+            if self.extra_commands_seen and not late:
+                self._wait_for_trailing_commands(executor)
             self.awaited_ns = -1
             self.integrate()
+
+    def _wait_for_trailing_commands(self, executor) -> None:
+        """Once a client was seen sending a second command in a step: before stepping, wait
+        (blocked, at most COMMAND_GRACE_MAX_S) until COMMAND_GRACE_S passes without a command.
+
+        A command cannot answer the next odometry before it is published, so each one that
+        comes now is a counted duplicate of this step.  Blocked, not polling: waking for the
+        client's first command the plant may have taken the CPU the client needs to send its
+        second (measured: the second landed after the next odometry in 0-23 of 40 steps).
+        """
+        end = time.monotonic() + COMMAND_GRACE_MAX_S
+        spin_until(
+            executor,
+            lambda: time.monotonic() - self.last_command_wall >= COMMAND_GRACE_S or time.monotonic() >= end,
+            COMMAND_GRACE_MAX_S + 0.01,
+            poll_s=COMMAND_GRACE_S,
+        )
+
+    def _take_inputs(self, limit_s: float = 0.05) -> bool:
+        """Take what is queued in the input readers, each message handled as the executor would;
+        False (the wait goes on).
+
+        The executor hands over one message per spin_once, and its round costs about 250 us,
+        ten times the plant's handling of a wrench it refuses: a flood of 12,000 wrenches
+        stalled the steps for 5-10 s.  Once a message was taken here, the readers are polled
+        until BURST_QUIET_S passes without one (a flood's next is 60-80 us behind), until the
+        step has all it waits for, or until limit_s (the wait's own deadline is then checked
+        again).  Nothing queued: back to the executor at once.
+        """
+        deadline = time.monotonic() + limit_s
+        quiet_until = None
+        while not self._all_inputs_arrived() and time.monotonic() < deadline:
+            taken = 0
+            for channel in self.inputs.values():
+                sub = channel.subscription
+                while not self._all_inputs_arrived() and time.monotonic() < deadline:
+                    with sub.handle:
+                        message = sub.handle.take_message(sub.msg_type, sub.raw)
+                    if message is None:
+                        break
+                    taken += 1
+                    sub.callback(message[0])
+            now = time.monotonic()
+            if taken:
+                quiet_until = now + BURST_QUIET_S
+            elif quiet_until is None or now >= quiet_until:
+                break
+        return False
 
     def _all_inputs_arrived(self) -> bool:
         return all(c.stamp_ns == self.awaited_ns for c in self.required)
