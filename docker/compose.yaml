@@ -19,7 +19,7 @@ x-node: &node
   stop_grace_period: 15s
 
 x-scenario: &scenario
-  /opt/ship_sil/src/ship_bringup/ship_bringup/scenarios/paper_uncertain_compensated.yaml
+  /opt/ship_sil/ros2_ws/install/ship_bringup/share/ship_bringup/scenarios/paper_uncertain_compensated.yaml
 
 services:
   recorder:

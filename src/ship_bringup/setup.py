@@ -1,6 +1,9 @@
+from glob import glob
+
 from setuptools import find_packages, setup
 
 package_name = "ship_bringup"
+share = "share/" + package_name
 
 setup(
     name=package_name,
@@ -9,7 +12,11 @@ setup(
     package_data={package_name: ["scenarios/*.yaml", "foxglove/*.json"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
-        ("share/" + package_name, ["package.xml"]),
+        (share, ["package.xml", "README.md"]),
+        # where ROS tools look (ros2 pkg prefix, get_package_share_directory); the package finds
+        # them as package data wherever it is installed (ship_bringup.scenario)
+        (share + "/scenarios", sorted(glob(package_name + "/scenarios/*.yaml"))),
+        (share + "/foxglove", sorted(glob(package_name + "/foxglove/*.json"))),
     ],
     install_requires=["setuptools"],
     extras_require={"test": ["pytest"]},

@@ -63,3 +63,39 @@ def test_ship_sim_version_names_the_package_and_rclpy(capsys):
     assert exit_.value.code == 0
     out = capsys.readouterr().out
     assert out.startswith(f"ship-sim {version('ship_bringup')} (ROS 2 ") and "rclpy 7." in out
+
+
+def test_the_built_package_installs_scenarios_and_layout_under_share(tmp_path):
+    # what colcon and pip install: a wheel of the package, built by setuptools from setup.py
+    import shutil
+    import subprocess
+    import sys
+    import zipfile
+    from pathlib import Path
+
+    source = Path(__file__).resolve().parents[1]
+    package = tmp_path / "ship_bringup"  # a copy: setuptools builds in place (build/, *.egg-info)
+    shutil.copytree(source, package, ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__"))
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--no-deps",
+            "--no-build-isolation",
+            "-q",
+            "-w",
+            str(tmp_path / "w"),
+        ]
+        + [str(package)],
+        check=True,
+        timeout=300,
+        capture_output=True,
+    )
+    (wheel,) = (tmp_path / "w").glob("ship_bringup-*.whl")
+    names = set(zipfile.ZipFile(wheel).namelist())
+    share = {n.split("/data/share/ship_bringup/", 1)[1] for n in names if "/data/share/ship_bringup/" in n}
+    scenarios = {f"scenarios/{name}.yaml" for name in packaged_scenarios()}
+    assert scenarios and scenarios <= share
+    assert {"foxglove/ship_sil_layout.json", "package.xml", "README.md"} <= share
