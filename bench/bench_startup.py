@@ -5,7 +5,7 @@
 
 CPU time is what matters on a loaded machine: the four node processes of a run start at
 once, on two cores here, so the first /clock waits for about their summed CPU over the
-cores (README, "The graph's speed").  "heavy" lists the large libraries the start pulled in
+cores (docs/performance.md, "The graph's speed").  "heavy" lists the large libraries the start pulled in
 (sympy, scipy.optimize, matplotlib, ...): a node should import none it does not use.
 """
 

@@ -27,7 +27,7 @@ from ship_bringup.scenario import load_scenario
 SCENARIO = "paper_uncertain_compensated"
 CLI = [sys.executable, "-m", "ship_bringup.cli"]
 NODES = {"plant", "controller", "disturbance", "recorder"}
-GONE_WITHIN_S = 30.0  # measured 3-20 s here (see the README): the recorder drains up to 10 s, acks wait 5 s
+GONE_WITHIN_S = 30.0  # measured 3-20 s here (docs/running.md): the recorder drains up to 10 s, acks wait 5 s
 
 
 def node_pids(out: Path) -> dict[int, str]:

@@ -1,7 +1,7 @@
-"""The QoS contract of the graph (README, "QoS"), checked from outside over real DDS.
+"""The QoS contract of the graph (docs/graph.md, "QoS contract"), checked from outside over real DDS.
 
 Writers and readers of every durability and reliability meet the real plant and
-controller processes; each pair matches or is refused as the README's table says.  The
+controller processes; each pair matches or is refused as the table of docs/graph.md says.  The
 test endpoints are written as a stranger would, with rclpy's QoSProfile only.
 """
 

@@ -5,7 +5,7 @@ A node process spends about 0.7 s of CPU before it builds its node: Python, nump
 cache.  Four of them on two cores put the first /clock 2.5 s after `ship-sim run`.  The
 fork server pays the imports once, while the runner checks the scenario, and then forks
 each node process from itself: the child starts with every module imported, loads its own
-kernels from their cache and builds its node (README, "The graph's speed").
+kernels from their cache and builds its node (docs/performance.md, "The graph's speed").
 
 The server is a process of its own, started clean (no rclpy context, no DDS participant,
 no thread: forking is safe).  Each node process is forked twice (server -> intermediate ->

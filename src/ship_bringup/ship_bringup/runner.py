@@ -222,7 +222,7 @@ def _composed(
     """The nodes --compose puts in the container, if at least two.
 
     True: the lockstep nodes (the plant and its packaged clients); the recorder stays a process
-    of its own, on the other core (measured fastest: README, "Composition").  "all": every
+    of its own, on the other core (measured fastest: docs/performance.md, "Composition").  "all": every
     packaged node (but the recorder beside programs of the user's: it must stop after them).
     A tuple: those nodes.
     """

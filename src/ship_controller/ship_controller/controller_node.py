@@ -6,7 +6,7 @@ control/analysis, Q^c, Q^u and the constraint errors: [stamp_s, constraint_fx ..
 constraint_mz (Q^c, body frame), uncertainty_fx .. uncertainty_mz (Q^u), h, h_rate per
 constraint, conditioning, residual], the labels comma-separated in layout.dim[0].label
 (one message instead of three: each message costs every reader and writer more than its
-data, see the README's "The graph's speed").
+data, see docs/performance.md, "The graph's speed").
 
 With `path.curve` set, the `path` group (ship_controller.path) adds the constraints path,
 heading and speed after the user's `constraints.*`.  On /diagnostics (hardware_id

@@ -23,7 +23,7 @@ the tangent, or choose `direction` so that the start heading is within 90 deg of
 Why along-path speed by default: the path row is n . R (n = grad f) and the along-path speed
 row t . R, orthogonal in the horizontal plane for every heading, so the two never become
 dependent; the surge row e_1 is parallel to the path row whenever the heading is 90 deg off
-the tangent.  On the tangent both give the same motion (the README has the measurement).
+the tangent.  On the tangent both give the same motion (docs/controller.md has the measurement).
 
 sympy derives everything once; the small numpy functions below (tangent, heading residual,
 cross-track error) are what the analysis uses on recorded tracks, the same formulas the

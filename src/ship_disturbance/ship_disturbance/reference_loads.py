@@ -1,6 +1,6 @@
 """A markdown table of the loads on the paper's catamaran at reference conditions.
 
-python -m ship_disturbance.reference_loads   (the README's table comes from this)
+python -m ship_disturbance.reference_loads   (docs/environment.md's table comes from this)
 """
 
 from __future__ import annotations

@@ -56,7 +56,7 @@ def spin_until(executor, done: Callable[[], bool], timeout_s: float, poll_s: flo
     return True
 
 
-# The executor of every node process (README, "Executors"): measured per node with
+# The executor of every node process (docs/performance.md, "Executors"): measured per node with
 # SHIP_SIM_EXECUTOR=single|events beside each other (bench/report.py).  Every spin call of
 # the project has a timeout: EventsExecutor hangs in a timeout-less spin.
 EXECUTORS = ("events", "single")

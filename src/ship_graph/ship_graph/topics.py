@@ -15,7 +15,7 @@ DISTURBANCE_WRENCH_TOPIC = "disturbance/wrench"
 WORLD_FRAME_ID = "world_ned"  # REP-103 suffix: x north, y east, z down
 BODY_FRAME_ID = "base_link_frd"  # x forward, y starboard, z down
 
-# QoS contract of the graph (README, "QoS").  All reliable.
+# QoS contract of the graph (docs/graph.md, "QoS contract").  All reliable.
 #
 # Writers keep a deep history and offer it to late readers (transient local).  A
 # transient-local writer matches readers of either durability, so any ROS 2 client
