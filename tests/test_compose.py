@@ -77,7 +77,10 @@ def test_composed_graph_looks_the_same_and_records_the_same_bag(tmp_path):
     assert (tmp_path / "lockstep" / "logs" / "recorder.log").exists()  # the recorder: its own process
     assert not (tmp_path / "lockstep" / "logs" / "plant.log").exists()
     processes = graphs["processes"]
-    reference = _messages(tmp_path / "processes" / "bag")
+    # the simulation, message for message; /diagnostics is status (matched-publisher counts,
+    # when a node's first report reached the recorder), not simulation output, as in
+    # test_faults and test_forkserver: under load (6 on 2 cores) it once differed at 1 s
+    reference = [m for m in _messages(tmp_path / "processes" / "bag") if m[0] != "/diagnostics"]
     assert sum(1 for topic, _, _ in reference if topic == "/ship/odom") == 1001
     for name in ("composed", "lockstep"):
         composed = graphs[name]
@@ -87,7 +90,9 @@ def test_composed_graph_looks_the_same_and_records_the_same_bag(tmp_path):
         assert composed["nodes"] == processes["nodes"], name
         assert composed["topics"] == processes["topics"], name
         assert composed["publishers"] == processes["publishers"], name
-        assert _messages(tmp_path / name / "bag") == reference, name
+        messages = _messages(tmp_path / name / "bag")
+        assert [m for m in messages if m[0] != "/diagnostics"] == reference, name
+        assert any(m[0] == "/diagnostics" for m in messages), name
 
 
 @pytest.mark.parametrize(
