@@ -75,6 +75,35 @@ class SampleObjects:
     loads: object | None  # EnvironmentLoads
     eq40_margin: float = float("nan")  # gain_condition_margin at the plant's actual dM (NaN: no Q^u)
     controller_settings: tuple = ()  # (singular_pitch_margin, conflict_tolerance) of the controller node
+    baseline: str = ""  # the baseline law when the controller is BaselineControllerNode's (BaselineStep)
+
+
+@dataclass
+class _Constraints:
+    value: np.ndarray
+    rate: np.ndarray
+
+
+@dataclass
+class _BaselineOutput:
+    """A baseline law's step as ConstrainedMotionController.step's output: the total, no Q^c or Q^u."""
+
+    total: np.ndarray
+    constraint_force: None = None
+    uncertainty_force: None = None
+    constraints: _Constraints = None
+    conditioning: float = float("nan")
+    residual: float = float("nan")
+
+
+class BaselineStep:
+    """A baseline law (ship_controller.baseline_laws.BaselineLaw) as the engine steps a controller."""
+
+    def __init__(self, law) -> None:
+        self.law = law
+
+    def step(self, x: np.ndarray, t: float) -> _BaselineOutput:
+        return _BaselineOutput(np.asarray(self.law.step(x, t), dtype=float))
 
 
 _VESSELS: dict[tuple[str, bytes], object] = {}  # (file, its bytes) -> VesselParameters
@@ -198,13 +227,30 @@ def building():
                 _CONTEXT = None
 
 
+_MODULES: dict[str, dict[str, str]] = {}  # scenario file -> node name -> the module its node runs
+
+
+def node_modules(scenario_path: Path) -> dict[str, str]:
+    """The module of each of the scenario's nodes, as the runner picks it (ship_bringup.processes.node_module:
+    a controller section with a `baseline` group is BaselineControllerNode's)."""
+    from ship_bringup.processes import NODE_MODULES, node_module
+    from ship_bringup.scenario import load_scenario
+
+    key = str(scenario_path)
+    if key not in _MODULES:
+        parameters = load_scenario(key).parameters
+        _MODULES[key] = {
+            n: node_module(n, parameters.get(n)) for n in ("plant", "controller", "disturbance")
+        } | {n: m for n, m in NODE_MODULES.items() if n not in ("plant", "controller", "disturbance")}
+    return _MODULES[key]
+
+
 def build(scenario_path: Path, overrides: dict[str, dict[str, object]]) -> SampleObjects:
     """The node classes built in-process with the scenario file and the overrides (ValueError naming why)."""
-    from ship_bringup.processes import NODE_MODULES
-
-    names = [NODE_MODULES[n] for n in ("plant", "controller", "disturbance") if n in overrides]
+    modules = node_modules(scenario_path)
+    names = [modules[n] for n in ("plant", "controller", "disturbance") if n in overrides]
     with building(), _vessels_parsed_once(names):
-        return _build(scenario_path, overrides)
+        return _build(scenario_path, overrides, modules)
 
 
 _CONTEXT = None  # the rclpy context of the nodes built in the open building() block
@@ -241,10 +287,12 @@ def _shared_context():
         return _CONTEXT
 
 
-def _build(scenario_path: Path, overrides: dict[str, dict[str, object]]) -> SampleObjects:
+def _build(
+    scenario_path: Path, overrides: dict[str, dict[str, object]], modules: dict[str, str]
+) -> SampleObjects:
 
-    from ship_bringup.processes import NODE_MODULES, ros_arg
-    from ship_bringup.validate import NODE_CLASSES
+    from ship_bringup.processes import ros_arg
+    from ship_bringup.validate import CLASSES_BY_MODULE, NODE_CLASSES
 
     nodes = {}
     try:
@@ -254,8 +302,8 @@ def _build(scenario_path: Path, overrides: dict[str, dict[str, object]]) -> Samp
             args = ["--ros-args", "-r", "__ns:=/ship", "--params-file", str(scenario_path)]
             for key, value in overrides[name].items():
                 args += ["-p", f"{key}:={ros_arg(value)}"]
-            module = importlib.import_module(NODE_MODULES[name])
-            nodes[name] = getattr(module, NODE_CLASSES[name])(
+            module = importlib.import_module(modules[name])
+            nodes[name] = getattr(module, CLASSES_BY_MODULE.get(modules[name], NODE_CLASSES[name]))(
                 context=_shared_context(),
                 cli_args=args,
                 use_global_arguments=False,
@@ -264,6 +312,7 @@ def _build(scenario_path: Path, overrides: dict[str, dict[str, object]]) -> Samp
         plant = nodes["plant"]
         controller = nodes.get("controller")
         disturbance = nodes.get("disturbance")
+        baseline = getattr(controller, "law_name", "") if controller is not None else ""
         path = None
         if controller is not None and controller.path is not None:
             p = controller.path  # as _publish_diagnostics writes it and analysis reads it back
@@ -271,8 +320,23 @@ def _build(scenario_path: Path, overrides: dict[str, dict[str, object]]) -> Samp
                 "curve": p.curve,
                 "speed": float(f"{p.speed:.6g}") if isinstance(p.speed, float) else float(p.speed),
                 "direction": int(p.direction),
-                "speed_constraint": p.speed_constraint,
+                "speed_constraint": "surge" if baseline else p.speed_constraint,
             }
+        if baseline:
+            return SampleObjects(
+                model=plant.model,
+                x0=np.array(plant.x, dtype=float),
+                dt_ns=plant.dt_ns,
+                substeps=plant.substeps,
+                duration_ns=plant.duration_ns,
+                limits=dict(plant.limits),
+                max_abs_wrench=plant.max_abs_wrench,
+                controller=BaselineStep(controller.law),
+                constraint_names=[],
+                path=path,
+                loads=disturbance.loads if disturbance is not None else None,
+                baseline=baseline,
+            )
         return SampleObjects(
             model=plant.model,
             x0=np.array(plant.x, dtype=float),
@@ -356,6 +420,7 @@ def simulate(objects: SampleObjects) -> SampleRun:
             out = o.controller.step(x, t)
             control = out.total
             w_rows["control/wrench"].append(control)
+        if o.controller is not None and not o.baseline:
             w_rows["control/constraint_wrench"].append(out.constraint_force)
             w_rows["control/uncertainty_wrench"].append(out.uncertainty_force)
             e_rows.append(
@@ -409,7 +474,7 @@ def batch_controller(objects: list[SampleObjects]):
     from ship_controller.uncertainty_control import UncertaintyCompensator
 
     controllers = [o.controller for o in objects]
-    if any(c is None for c in controllers):
+    if any(c is None for c in controllers) or any(o.baseline for o in objects):
         return None
     first, comps = controllers[0], [c.compensator for c in controllers]
     if any(o.controller_settings != objects[0].controller_settings for o in objects):
@@ -568,6 +633,8 @@ def simulate_batch(objects: list[SampleObjects]) -> list[SampleRun]:
                 if objects[i].controller is not None:
                     o = objects[i].controller.step(X[i].copy(), t)
                     control[i] = o.total
+                    if objects[i].baseline:
+                        continue
                     record["control/constraint_wrench"][k, i] = o.constraint_force
                     record["control/uncertainty_wrench"][k, i] = o.uncertainty_force
                     errors[k, i] = np.concatenate(
@@ -682,11 +749,15 @@ def simulate_batch(objects: list[SampleObjects]) -> list[SampleRun]:
         keys = [
             k
             for k in WRENCH_KEYS
-            if (k.startswith("control") and o.controller is not None)
+            if (
+                k.startswith("control")
+                and o.controller is not None
+                and (k == "control/wrench" or not o.baseline)
+            )
             or (k.startswith("disturbance") and o.loads is not None)
         ]
         wrenches = {key: record[key][r, i].copy() for key in keys}
-        e = errors[r, i].copy() if o.controller is not None else None
+        e = errors[r, i].copy() if o.controller is not None and not o.baseline else None
         runs.append(SampleRun(T[r].copy(), states[r, i].copy(), e, labels, wrenches, *ends[i]))
     return runs
 
@@ -744,7 +815,7 @@ def flat_metrics(summary: dict) -> dict[str, float]:
 
 
 def _row_of(task: dict) -> dict:
-    row = {"index": task["index"], "draw": task["draw"], "seed": task["seed"]}
+    row = {"index": task["index"], "draw": task["draw"], "seed": task["seed"]} | task.get("labels", {})
     return row | {f"param.{k}": v for k, v in task["parameters"].items()}
 
 
@@ -760,7 +831,21 @@ def _finish(row: dict, objects: SampleObjects, run: SampleRun, task: dict) -> di
         "steps": len(run.t),
         "eq40_margin": objects.eq40_margin,
     }
-    return row | {f"metric.{k}": v for k, v in flat_metrics(metrics(data)).items()}
+    row |= {f"metric.{k}": v for k, v in flat_metrics(metrics(data)).items()}
+    if "score" in task:  # a benchmark's run (ship_sweep.benchmark): its metrics from the batch state
+        from ship_analysis.scoring import score, track
+
+        spec = task["score"]
+        tau = run.wrenches.get("control/wrench", np.zeros((len(run.t), 6)))
+        n = min(len(run.t), len(tau))
+        row |= {
+            f"score.{k}": v
+            for k, v in score(
+                run.t[:n], run.states[:n], tau[:n], spec, spec["corridor"], run.diverged_at_s
+            ).items()
+        }
+        row["track.x"], row["track.y"] = track(run.states)
+    return row
 
 
 def _failed(row: dict, exc: BaseException) -> dict:
