@@ -17,5 +17,5 @@ setup(
     maintainer_email="ship-sil@example.org",
     description="Robustness sweeps: design, batched engine, Dask execution, report, replay.",
     license="Apache-2.0",
-    entry_points={"ship_sim.verbs": ["sweep = ship_sweep.execution"]},
+    entry_points={"ship_sim.verbs": ["sweep = ship_sweep.execution", "benchmark = ship_sweep.benchmark"]},
 )
