@@ -92,7 +92,8 @@ def test_tiny_benchmark_end_to_end(tmp_path):
     assert len(lines) == 4, text
     assert all("±" in line for line in lines) and "**" in text
     assert sum("udwadia_kalaba" in line for line in lines) == 2
-    for name in ("tracks-circle.png", "bars-circle.png"):
+    assert len(by[("los_pid", "uncertain", 7)]["track.cross_track"]) == 41  # every 10th step of 401
+    for name in ("tracks-circle.png", "errors-circle.png", "bars-circle.png"):
         assert (out / "figures" / name).stat().st_size > 10_000
 
 

@@ -104,10 +104,17 @@ def score(
     return out
 
 
-def track(states: np.ndarray, every: int = 10) -> tuple[list[float], list[float]]:
-    """The horizontal track (x, y) of every `every`-th step and the last, for the figures."""
+def track(t: np.ndarray, states: np.ndarray, task: dict, every: int = 10) -> dict[str, list[float]]:
+    """For the figures, at every `every`-th step and the last: the time, the horizontal track (x, y)
+    and the cross-track error (errors()[0])."""
     index = np.unique(np.append(np.arange(0, len(states), every), len(states) - 1))
-    return states[index, 0].tolist(), states[index, 1].tolist()
+    t, states = np.asarray(t)[index], np.asarray(states)[index]
+    return {
+        "track.t": t.tolist(),
+        "track.x": states[:, 0].tolist(),
+        "track.y": states[:, 1].tolist(),
+        "track.cross_track": errors(t, states, task)[0].tolist(),
+    }
 
 
 def bag_arrays(odom_t: np.ndarray, wrench_t: np.ndarray, wrench: np.ndarray) -> np.ndarray:

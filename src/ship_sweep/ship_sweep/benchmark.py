@@ -425,7 +425,7 @@ def run_dds(bench: Benchmark, name: str, program: list[str], out: Path, first_in
                         duration_s=bench.duration,
                     )
                     row |= {f"score.{k}": v for k, v in scores.items()}
-                    row["track.x"], row["track.y"] = track(states)
+                    row |= track(odom_t, states, score_spec(bench, task))
                     row["status"] = "ok" if result.ok else "failed"
                     row["reason"] = "; ".join(f"{n}: {why}" for n, why in result.failures.items())[:2000]
                 except Exception as exc:
@@ -542,7 +542,7 @@ def figures(rows: list[dict], bench: Benchmark, out: Path) -> list[Path]:
                         continue
                     xs += list(x)
                     ys += list(y)
-                    line = ax.plot(
+                    ax.plot(
                         y,
                         x,
                         lw=1.0,
@@ -550,7 +550,6 @@ def figures(rows: list[dict], bench: Benchmark, out: Path) -> list[Path]:
                         label=_label(controller) if j == 0 else None,
                         color=None if j == 0 else ax.lines[-1].get_color(),
                     )
-                    del line
             if xs:
                 pad = 2.0
                 x0, x1, y0, y1 = min(xs) - pad, max(xs) + pad, min(ys) - pad, max(ys) + pad
@@ -567,6 +566,38 @@ def figures(rows: list[dict], bench: Benchmark, out: Path) -> list[Path]:
             ax.legend(fontsize=7)
         fig.tight_layout()
         path = folder / f"tracks-{task_name}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    for task_name in bench.tasks:
+        conditions = [c for c in bench.conditions if (task_name, c) in groups]
+        if not conditions:
+            continue
+        fig, axes = plt.subplots(1, len(conditions), figsize=(6 * len(conditions), 4), squeeze=False)
+        for ax, condition in zip(axes[0], conditions, strict=True):
+            for controller, rs in groups[(task_name, condition)].items():
+                color = None
+                for j, r in enumerate(rs):
+                    if r.get("track.t") is None:
+                        continue
+                    e = np.maximum(np.abs(np.array(r["track.cross_track"], dtype=float)), 1e-16)
+                    (line,) = ax.semilogy(
+                        r["track.t"],
+                        e,
+                        lw=0.8,
+                        alpha=0.9 if j == 0 else 0.35,
+                        color=color,
+                        label=_label(controller) if j == 0 else None,
+                    )
+                    color = line.get_color()
+            ax.axhline(bench.corridor, color="k", lw=0.6, ls=":")
+            ax.set_title(f"{task_name}, {condition} (all seeds; dotted: the corridor)", fontsize=9)
+            ax.set_xlabel("t (s)")
+            what = "|cross-track error|" if bench.tasks[task_name].path else "distance to the set point"
+            ax.set_ylabel(f"{what} (m)")
+            ax.legend(fontsize=7)
+        fig.tight_layout()
+        path = folder / f"errors-{task_name}.png"
         fig.savefig(path, dpi=110)
         plt.close(fig)
         written.append(path)

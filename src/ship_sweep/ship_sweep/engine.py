@@ -844,7 +844,7 @@ def _finish(row: dict, objects: SampleObjects, run: SampleRun, task: dict) -> di
                 run.t[:n], run.states[:n], tau[:n], spec, spec["corridor"], run.diverged_at_s
             ).items()
         }
-        row["track.x"], row["track.y"] = track(run.states)
+        row |= track(run.t[:n], run.states[:n], spec)
     return row
 
 
