@@ -175,6 +175,7 @@ def test_bad_options_are_refused_over_the_cli(tmp_path):
     for options, fault in (
         (["--seeds", "0"], "--seeds: must be >= 1"),
         (["--node", "plant=examples/byo_controller.py"], "only the controller"),
+        (["--node", "controller=examples/no_such_controller.py"], "cannot read it"),
     ):
         done = cli(str(file), "--out", str(tmp_path / "out"), *options)
         lines = done.stderr.strip().splitlines()

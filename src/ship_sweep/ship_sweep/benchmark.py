@@ -674,7 +674,7 @@ def add_parser(sub) -> None:
 
 def main(args) -> int:
     """Exit 0 done, 2 a bad benchmark file or option (nothing run)."""
-    from ship_bringup.runner import RunError, node_program
+    from ship_bringup.runner import RunError, _check_program, node_program
 
     start = time.perf_counter()
     try:
@@ -682,6 +682,7 @@ def main(args) -> int:
         for spec in args.node:
             try:
                 name, program = node_program(spec)
+                _check_program(name, program)  # the runner's own check: a file to read, a module to import
             except RunError as exc:
                 raise BenchmarkError(str(exc)) from exc
             if name != "controller":
