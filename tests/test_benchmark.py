@@ -76,6 +76,7 @@ def test_tiny_benchmark_end_to_end(tmp_path):
             assert math.isfinite(r[f"score.{key}"]), key
         assert r["score.energy"] > 0 and r["score.total_variation"] > 0
     by = {(r["controller"], r["condition"], r["seed"]): r for r in rows}
+    assert by[("udwadia_kalaba", "nominal", 0)]["label"] == "udwadia_kalaba (Q^c + Q^u)"
     # the seeds are the disturbance's: two seeds, two seas; the nominal runs hold the circle closer
     assert (
         by[("udwadia_kalaba", "uncertain", 7)]["score.cross_track_rms"]

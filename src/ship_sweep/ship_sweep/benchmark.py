@@ -323,6 +323,7 @@ def plan(bench: Benchmark) -> list[list[dict]]:
                     "parameters": {},
                     "labels": {
                         "controller": controller,
+                        "label": _label(controller),
                         "task": task,
                         "condition": condition,
                         "via": "in-process",
@@ -404,6 +405,7 @@ def run_dds(bench: Benchmark, name: str, program: list[str], out: Path, first_in
                     "draw": index,
                     "seed": seed,
                     "controller": label,
+                    "label": f"{label} (over DDS)",
                     "task": task,
                     "condition": condition,
                     "via": "dds",
