@@ -483,7 +483,7 @@ def check_options(
                 f"--node {name}=...: scenario {scenario.path} has no node '{name}' "
                 f"(its nodes: {', '.join(scenario.nodes)})"
             )
-        _check_program(name, program)
+        check_program(name, program)
     check_out_dir(out_dir)
 
 
@@ -509,7 +509,7 @@ def node_program(spec: str) -> tuple[str, list[str]]:
 _MODULE_NAME = re.compile(r"[A-Za-z_]\w*(\.[A-Za-z_]\w*)*")
 
 
-def _check_program(name: str, program: list[str]) -> None:
+def check_program(name: str, program: list[str]) -> None:
     if program[0] == "-m":
         module = program[1]
         sys.path.insert(0, os.getcwd())  # as the node's `python -m` will see it
