@@ -11,6 +11,7 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>ship_bringup</exec_depend>
   <exec_depend>ship_analysis</exec_depend>
+  <exec_depend>ship_recorder</exec_depend>
   <exec_depend>ship_plant</exec_depend>
   <exec_depend>ship_controller</exec_depend>
   <exec_depend>ship_disturbance</exec_depend>

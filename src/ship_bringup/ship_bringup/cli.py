@@ -47,8 +47,7 @@ _SKIPPING: list[str] = []
 def main(argv: list[str] | None = None) -> int:
     """ship-sim's entry point; a signal outside a run's own handling (imports, analysis) is one
     line saying what it skipped, and exit 128 + N."""
-    for signum in (signal.SIGTERM, signal.SIGHUP):
-        signal.signal(signum, _raise_stopped)
+    previous = {signum: signal.signal(signum, _raise_stopped) for signum in (signal.SIGTERM, signal.SIGHUP)}
     try:
         return _main(argv)
     except (KeyboardInterrupt, _Stopped) as exc:
@@ -60,6 +59,9 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 128 + signum
+    finally:  # main() called in a process of the caller's (a test): its handlers as they were
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
 
 
 def _main(argv: list[str] | None) -> int:

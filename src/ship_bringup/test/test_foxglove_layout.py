@@ -67,6 +67,8 @@ def test_plotted_analysis_values_are_roll_path_and_qu_in_every_shipped_scenario(
         names = controller["constraints"]["names"]
         if controller.get("path", {}).get("curve"):  # the path group's constraints follow the user's
             names = names + ["path", "heading", "speed"]
+        if "path" not in names:  # a station keeper (north, east, heading, roll): the layout is a sailor's
+            continue
         labels = ["stamp_s"] + [f"{part}_{c}" for part in ("constraint", "uncertainty") for c in wrench]
         labels += [f"{n}{s}" for n in names for s in ("", "_rate")]
         assert [labels[i] for i in sorted(indices)] == [
