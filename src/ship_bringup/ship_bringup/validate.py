@@ -219,6 +219,7 @@ def validate(
             extra = dict(overrides.get(node_name, {}))
             if node_name == "recorder":
                 extra["output_dir"] = str(Path(scratch) / "bag")  # the check must not write the bag
+                extra["live_port"] = 0  # nor serve the live view (its port is the run's recorder's)
             # quiet: the node processes will log all of this again
             args = node_arguments(scenario.path, extra)
             args[1:1] = ["--log-level", "fatal"]
