@@ -248,13 +248,18 @@ class LosPidGains:
         )
 
 
-class LosPidAutopilot:
-    """step(x13, t) -> tau (6,) = [X, 0, 0, K, 0, N] in the body frame (FRD)."""
+class LosAutopilot:
+    """LOS guidance, a heading autopilot (heading_law, built from gains.heading), the surge PI
+    and the roll PD: step(x13, t) -> tau (6,) = [X, 0, 0, K, 0, N] in the body frame (FRD).
 
-    def __init__(self, gains: LosPidGains, path: PathSpec) -> None:
+    The LOS baselines differ only in heading_law (LosPidAutopilot, sliding_mode.LosIsmcAutopilot)."""
+
+    heading_law: type = HeadingPID
+
+    def __init__(self, gains, path: PathSpec) -> None:
         self.gains = gains
         self.guidance = LOSHeading(Curve(path.curve, path.direction), gains.los)
-        self.heading = HeadingPID(gains.heading)
+        self.heading = self.heading_law(gains.heading)
         self.surge = SurgePI(gains.surge)
         self._last_t: float | None = None
         self.last_point = None
@@ -269,3 +274,9 @@ class LosPidAutopilot:
         tau[3] = self.gains.roll.moment(phi, nu[3])
         tau[5] = self.heading.moment(psi, nu[5], psi_d, r_d, a_d, h)
         return tau
+
+
+class LosPidAutopilot(LosAutopilot):
+    """LOS + the PID heading autopilot with feed-forward."""
+
+    heading_law = HeadingPID

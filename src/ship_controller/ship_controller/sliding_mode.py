@@ -29,21 +29,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ship_plant.kinematics import Array
 from ship_plant.vessel import VesselParameters
 
-from .guidance import Curve, ssa
+from .guidance import ssa
 from .path import PathSpec
 from .pid_autopilot import (
     GUIDANCE_SEPARATION,
     HullTerms,
+    LosAutopilot,
     LOSGains,
-    LOSHeading,
     RollPDGains,
-    SurgePI,
     SurgePIGains,
     bandwidth,
-    euler_and_nu,
 )
 
 MAX_TURN_RATE = 0.1  # rad/s: r_max of K_sigma's bound (a 15 m radius at 1.5 m/s)
@@ -117,24 +114,7 @@ class LosIsmcGains:
         )
 
 
-class LosIsmcAutopilot:
-    """step(x13, t) -> tau (6,) = [X, 0, 0, K, 0, N] in the body frame (FRD)."""
+class LosIsmcAutopilot(LosAutopilot):
+    """LOS + Fossen's integral sliding-mode heading autopilot."""
 
-    def __init__(self, gains: LosIsmcGains, path: PathSpec) -> None:
-        self.gains = gains
-        self.guidance = LOSHeading(Curve(path.curve, path.direction), gains.los)
-        self.heading = IntegralSMC(gains.heading)
-        self.surge = SurgePI(gains.surge)
-        self._last_t: float | None = None
-        self.last_point = None
-
-    def step(self, x13: Array, t: float) -> Array:
-        h = 0.0 if self._last_t is None else t - self._last_t
-        self._last_t = t
-        (phi, _theta, psi), nu = euler_and_nu(x13)
-        psi_d, r_d, a_d, self.last_point = self.guidance.step(x13, h)
-        tau = np.zeros(6)
-        tau[0] = self.surge.force(nu[0], h)
-        tau[3] = self.gains.roll.moment(phi, nu[3])
-        tau[5] = self.heading.moment(psi, nu[5], psi_d, r_d, a_d, h)
-        return tau
+    heading_law = IntegralSMC
