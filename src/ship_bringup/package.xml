@@ -20,6 +20,9 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-setproctitle</exec_depend>  <!-- forked nodes' command lines -->
 
+  <!-- launch/ship_sim.launch.py, for `ros2 launch` (not in the PyPI wheels: ship-sim needs neither) -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

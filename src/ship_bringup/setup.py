@@ -17,6 +17,7 @@ setup(
         # them as package data wherever it is installed (ship_bringup.scenario)
         (share + "/scenarios", sorted(glob(package_name + "/scenarios/*.yaml"))),
         (share + "/foxglove", sorted(glob(package_name + "/foxglove/*.json"))),
+        (share + "/launch", sorted(glob("launch/*.launch.py"))),
     ],
     install_requires=["setuptools"],
     extras_require={"test": ["pytest"]},

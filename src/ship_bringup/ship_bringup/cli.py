@@ -22,9 +22,9 @@ import argparse
 import os
 import signal
 import sys
-from datetime import datetime
 from pathlib import Path
 
+from .plan import default_out_dir
 from .scenario import ScenarioError, load_scenario, packaged_scenarios
 
 
@@ -254,7 +254,7 @@ def _run(args) -> int:
             if name in programs:
                 raise RunError(f"--node {spec}: node '{name}' given twice")
             programs[name] = program
-        out = args.out or Path("runs") / f"{scenario.name}-{datetime.now():%Y%m%d-%H%M%S}"
+        out = args.out or default_out_dir(scenario)
         domain_id, source = _domain_option(args.domain_id)
         live = _live_option(args.live, scenario)
         if domain_id is not None and MAX_SAFE_DOMAIN < domain_id <= MAX_DOMAIN:

@@ -16,6 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .plan import graph_plan
 from .processes import (
     CONTAINER_MODULE,
     MAX_DOMAIN,
@@ -54,9 +55,6 @@ class RunResult:
         return not self.failures
 
 
-# Start order: observers and clients before the plant, so the plant finds them connected.
-START_ORDER = ("recorder", "disturbance", "controller", "plant")
-STOP_ORDER = ("plant", "controller", "disturbance", "recorder")
 # Stopped together, in these groups one after the other: the plant; its clients (they do not
 # hear each other); the recorder, once everything it records has exited (and was acknowledged).
 STOP_GROUPS = (("plant",), ("controller", "disturbance"), ("recorder",))
@@ -104,32 +102,8 @@ def run(
     """
     programs = dict(programs or {})
     check_options(scenario, out_dir, duration, domain_id, wall_timeout, programs, domain_source)
-    overrides: dict[str, dict[str, object]] = {name: {} for name in scenario.nodes}
-    if duration is not None:
-        overrides["plant"]["duration"] = float(duration)
-    if realtime:
-        overrides["plant"]["time_mode"] = "realtime"
-    if "recorder" in scenario.nodes:
-        overrides["recorder"]["output_dir"] = str(out_dir / "bag")
-        clients = [n for n in scenario.nodes if n in ("controller", "disturbance")]
-        if clients:
-            overrides["recorder"]["clients"] = clients
-        # the recorder draws the path and the hull the controller and the plant use (ship_recorder.frames)
-        controller = scenario.parameters.get("controller", {})
-        path = controller.get("constraints", {}).get("path", {})
-        curve = controller.get("path", {}).get("curve") if isinstance(controller.get("path"), dict) else None
-        if curve:  # a path group (path.curve): the curve it sails
-            overrides["recorder"]["path_expression"] = str(curve)
-        elif isinstance(path, dict) and path.get("expression"):
-            overrides["recorder"]["path_expression"] = str(path["expression"])
-        if scenario.parameters.get("plant", {}).get("vessel_file"):
-            overrides["recorder"]["vessel_file"] = str(scenario.parameters["plant"]["vessel_file"])
-        if scenario.parameters.get("plant", {}).get("control_input") == "actuators":
-            overrides["recorder"]["record_actuators"] = True
-            if scenario.parameters["plant"].get("actuator_file"):
-                overrides["recorder"]["actuator_file"] = str(scenario.parameters["plant"]["actuator_file"])
-    # The plant waits for the recorder (it hears odom, answers nothing) as for its clients.
-    overrides["plant"]["observers"] = int("recorder" in scenario.nodes)
+    plan = graph_plan(scenario, out_dir, duration, realtime)  # what the launch file starts too
+    overrides = {node.name: dict(node.overrides) for node in plan}
     for node, values in (extra_overrides or {}).items():
         overrides[node].update(values)
 
@@ -164,20 +138,21 @@ def run(
                 processes[CONTAINER] = _start_container(
                     scenario, composed, overrides, lock.domain_id, out_dir, out_existed, server
                 )
-            for name in sorted(scenario.nodes, key=START_ORDER.index):
+            for node in plan:
                 if stop.received:
                     break
-                if name in composed:
+                if node.name in composed:
                     continue
-                processes[name] = NodeProcess.start(
-                    name,
-                    scenario.path,
+                processes[node.name] = NodeProcess.start(
+                    node.name,
+                    node.params_file,
                     lock.domain_id,
                     out_dir / "logs",
-                    overrides=overrides[name],
-                    program=programs.get(name),
+                    namespace=node.namespace,
+                    overrides=overrides[node.name],
+                    program=programs.get(node.name),
                     server=server,
-                    module=node_module(name, scenario.parameters[name]),
+                    module=node.module,
                 )
             if server is not None:
                 server.close()  # every node forked: nothing more to start

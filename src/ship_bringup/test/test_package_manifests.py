@@ -49,7 +49,7 @@ THIRD_PARTY = {
     "osqp": None,
 }
 # ROS packages are their own keys.
-ROS = {"rclpy", "builtin_interfaces", "rcl_interfaces"}
+ROS = {"rclpy", "builtin_interfaces", "rcl_interfaces", "launch", "launch_ros"}
 RUN_TAGS = {"depend", "exec_depend"}
 TEST_TAGS = RUN_TAGS | {"test_depend"}
 
@@ -126,6 +126,12 @@ def test_every_import_of_the_package_code_is_a_run_dependency(package):
     files = python_files(package, package)
     assert files, f"no Python files in {package}/{package}"
     assert check(package, files, RUN_TAGS) == []
+
+
+def test_every_import_of_the_launch_files_is_a_run_dependency():
+    files = python_files("ship_bringup", "launch")
+    assert files, "no launch files in ship_bringup/launch"
+    assert check("ship_bringup", files, RUN_TAGS) == []
 
 
 @pytest.mark.parametrize("package", PACKAGES)
