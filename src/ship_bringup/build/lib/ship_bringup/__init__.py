@@ -1,0 +1,1 @@
+"""Runner, scenarios, recorder and analysis of the ship SIL graph."""

@@ -1,0 +1,51 @@
+# paper_path_sailing on the actual catamaran (deltaM 20 %, deltaQ 30 %) in the river of
+# paper_uncertain_compensated (wind 8 m/s +- 1 m/s gusts from 45 deg, JONSWAP Hs 0.2 m
+# Tp 2.5 s abeam, current 0.3 m/s flowing to 90 deg; none of it known to the controller),
+# with the uncertainty control Q^u on.  Same start, curve, speed and gains.
+/**/plant:
+  ros__parameters:
+    dt: 0.01
+    duration: 60.0
+    required_inputs: [control, disturbance]
+    initial_pose: [3.0, 9.0, 0.0, 0.0, 0.0, 1.4056476493802699]   # on y = x^2, psi along the tangent
+    initial_velocity: [1.0, 0.0, 0.0, 0.0, 0.0, 0.00888643174623553]  # u = U, r = U kappa
+    mass_uncertainty: 0.2      # deltaM = 20 % of M (paper sec. 6.2)
+    force_uncertainty: 0.3     # deltaQ = 30 % of the model forces Q (paper sec. 6.2)
+    current_speed: 0.3         # m/s, the river's current (the controller does not know it)
+    current_direction: 90.0    # deg, flowing towards
+/**/controller:
+  ros__parameters:
+    constraints:
+      names: [roll]
+      roll: {expression: "phi", alpha: 4.0, beta: 4.0}
+    path:
+      curve: "x**2 - y"
+      speed: 1.0
+      direction: -1
+      alpha: 1.0
+      beta: 2.0
+      heading_alpha: 1.0
+      heading_beta: 2.0
+      speed_beta: 1.0
+      speed_constraint: along_path
+    compensation:
+      enabled: true
+      switching: cube          # the paper's (s/eps)^3
+      discretisation: implicit # stable at 100 Hz; explicit diverges (see README)
+      # the paper's gains (sec. 6.2)
+      n: 6
+      k: 10.0
+      sigma: 1.0
+      beta0: 10.0
+      gamma: 0.035
+      alpha_c: 2.0
+      alpha0: 0.01
+      epsilon: 0.01
+/**/disturbance:
+  ros__parameters:
+    seed: 1
+    wind: {enabled: true, speed: 8.0, direction: 45.0, gust_std: 1.0, gust_correlation_time: 10.0}
+    waves: {mode: jonswap, height: 0.2, period: 2.5, gamma: 3.3, direction: 90.0, components: 100, water_depth: 5.0}
+/**/recorder:
+  ros__parameters:
+    clients: [controller, disturbance]

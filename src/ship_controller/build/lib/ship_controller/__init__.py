@@ -1,0 +1,1 @@
+"""Udwadia-Kalaba constraint force Q^c and uncertainty compensation Q^u, and the controller node."""

@@ -1,0 +1,149 @@
+"""The baseline controller node: the controller's interface, a marine engineer's control law.
+
+Answers each /ship/odom with the wrench of one baseline law on /ship/control/wrench (stamped
+with the odometry's stamp, through ship_graph.odometry.OdometryAnswerer), exactly as
+controller_node does, so a scenario swaps one for the other and nothing else changes:
+
+- `baseline.law`: los_pid (pid_autopilot), los_ismc (sliding_mode), backstepping
+  (backstepping, a stand-in for the paper's ref. [37]) or dp_pid (dp_pid, station keeping);
+- the path from the same `path.*` parameters as controller_node (ship_controller.path), and
+  each law's gains from its `from_vessel` rule on the nominal model of `vessel_file`.
+
+The runner starts this node as the scenario's `controller` when its controller section has a
+`baseline` group (ship_bringup.processes.node_module).  On /diagnostics (hardware_id
+ship_controller, as controller_node: the analysis reads the path from it) it names the law
+and the path group; on control/analysis it publishes [stamp_s, fx .. mz of the law's wrench]
+per step (labels baseline_fx ..), for the analysis.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from ship_graph.lifecycle import run_node
+from ship_graph.messages import NS_PER_S, make_wrench, ns_to_stamp, stamp_to_ns, state_from_odometry
+from ship_graph.odometry import OdometryAnswerer
+from ship_graph.parameters import declare
+from ship_graph.topics import BODY_FRAME_ID, CONTROL_WRENCH_TOPIC, DEFAULT_NAMESPACE, WRITER_QOS
+from ship_plant.vessel import load_vessel
+
+from .baseline_laws import BASELINE_LAWS, build_law
+from .path import declare_path
+
+ANALYSIS_TOPIC = "control/analysis"
+DIAGNOSTICS_TOPIC = "/diagnostics"
+DIAGNOSTICS_HARDWARE_ID = "ship_controller"  # as controller_node: the analysis reads the path from it
+ANALYSIS_LABELS = (
+    "stamp_s",
+    "baseline_fx",
+    "baseline_fy",
+    "baseline_fz",
+    "baseline_mx",
+    "baseline_my",
+    "baseline_mz",
+)
+
+
+class BaselineControllerNode(Node):
+    def __init__(self, **node_options) -> None:
+        super().__init__("controller", namespace=DEFAULT_NAMESPACE, **node_options)
+        d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
+        vessel_file = d("vessel_file", "", "vessel parameter file of the nominal model; empty: the catamaran")
+        self.body_frame_id = d("body_frame_id", BODY_FRAME_ID, "frame id of the published wrenches (FRD)")
+        self.law_name = d("baseline.law", "los_pid", "the baseline control law", choices=BASELINE_LAWS)
+        settings = {
+            "roll_alpha": d(
+                "baseline.roll_alpha", 4.0, "roll PD at the roll constraint's alpha, 1/s^2", 1e-6, 1e6
+            ),
+            "roll_beta": d("baseline.roll_beta", 4.0, "roll PD at the roll constraint's beta, 1/s", 0.0, 1e6),
+            "separation": d(
+                "baseline.guidance_separation", 2.0, "LOS loop bandwidth = path omega_n / this", 1.0, 100.0
+            ),
+            "max_turn_rate": d(
+                "baseline.ismc.max_turn_rate",
+                0.1,
+                "los_ismc: r_max of the switching gain's bound, rad/s",
+                1e-6,
+                10.0,
+            ),
+            "setpoint": d("baseline.dp.setpoint", [0.0, 0.0, 0.0], "dp_pid: [x, y, psi] to hold (m, m, rad)"),
+            "dp_alpha": d(
+                "baseline.dp.alpha", 1.0, "dp_pid: omega_n^2 of the position loops, 1/s^2", 1e-6, 1e6
+            ),
+            "dp_beta": d("baseline.dp.beta", 2.0, "dp_pid: 2 zeta omega_n, 1/s", 0.0, 1e6),
+        }
+        self.path = declare_path(d)
+        self.diagnostics_period_ns = round(
+            d("diagnostics_period", 1.0, "simulated s between /diagnostics", 1e-3, 1e6) * NS_PER_S
+        )
+        self.law = build_law(self.law_name, load_vessel(vessel_file), self.path, **settings)
+        self.wrench_pub = self.create_publisher(WrenchStamped, CONTROL_WRENCH_TOPIC, WRITER_QOS)
+        self.analysis_pub = self.create_publisher(Float64MultiArray, ANALYSIS_TOPIC, WRITER_QOS)
+        self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, WRITER_QOS)
+        self.analysis = Float64MultiArray()
+        self.analysis.layout.dim = [
+            MultiArrayDimension(
+                label=",".join(ANALYSIS_LABELS), size=len(ANALYSIS_LABELS), stride=len(ANALYSIS_LABELS)
+            )
+        ]
+        self._next_diagnostics_ns: int | None = None
+        self.odometry = OdometryAnswerer(self, self.on_odom, self.wrench_pub)
+        where = (
+            f"path {self.path.curve} = 0 at {self.path.speed} m/s"
+            if self.path
+            else f"set point {settings['setpoint']}"
+        )
+        self.get_logger().info(
+            f"baseline {self.law_name} ({self.law.label}); {where}; gains {self.law.gains}"
+        )
+
+    def _publish_diagnostics(self, t_ns: int) -> None:
+        status = DiagnosticStatus(
+            name=f"{self.get_fully_qualified_name()}: baseline",
+            hardware_id=DIAGNOSTICS_HARDWARE_ID,
+            level=DiagnosticStatus.OK,
+            message="ok",
+        )
+        values = {
+            "sim_time_s": t_ns / NS_PER_S,
+            "baseline.law": self.law_name,
+            "baseline.label": self.law.label,
+        }
+        if self.path is not None:
+            values |= {
+                "path.curve": self.path.curve,
+                "path.speed": self.path.speed,
+                "path.direction": self.path.direction,
+                "path.speed_constraint": "surge",
+            }
+        status.values = [
+            KeyValue(key=k, value=f"{v:.6g}" if isinstance(v, float) else str(v)) for k, v in values.items()
+        ]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = ns_to_stamp(t_ns)
+        self.diag_pub.publish(msg)
+
+    def on_odom(self, msg: Odometry) -> None:
+        x = state_from_odometry(msg)
+        stamp = msg.header.stamp
+        t_ns = stamp_to_ns(stamp)
+        tau = self.law.step(x, t_ns / NS_PER_S)
+        self.wrench_pub.publish(make_wrench(tau, stamp, self.body_frame_id))  # first: the plant waits for it
+        if self._next_diagnostics_ns is None or t_ns >= self._next_diagnostics_ns:
+            self._publish_diagnostics(t_ns)
+            self._next_diagnostics_ns = t_ns + self.diagnostics_period_ns
+        self.analysis.data = [t_ns / NS_PER_S, *np.asarray(tau, float).tolist()]
+        self.analysis_pub.publish(self.analysis)
+
+
+def main() -> None:
+    run_node(BaselineControllerNode, "controller", drain_limit_s=1.0)
+
+
+if __name__ == "__main__":
+    main()

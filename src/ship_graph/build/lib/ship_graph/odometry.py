@@ -1,0 +1,104 @@
+"""A client's odometry input: the lockstep answerer every controller-like node uses."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+from nav_msgs.msg import Odometry
+
+from .lifecycle import SHUTDOWN
+from .messages import NS_PER_S, stamp_to_ns, state_from_odometry
+from .topics import LATEST_READER_QOS, ODOM_TOPIC, sole_publisher
+
+# The largest forward jump of the odometry stamp a client accepts (simulated time): the plant
+# steps by dt <= 1 s (its parameter range), and a slow client may miss a few steps in real time.
+MAX_ODOMETRY_STEP_NS = 5 * NS_PER_S
+
+
+class OdometryAnswerer:
+    """A client's odometry input: answer(msg) runs for each odometry the plant publishes.
+
+    Two rules of the graph live here, so every client keeps them:
+    - Only the plant's odometry is answered: a message is refused while more than one
+      publisher is matched on the topic (sole_publisher), with a throttled error naming them.
+    - Stamps only move forward, by at most MAX_ODOMETRY_STEP_NS: a spoofer's odometry that
+      arrives before DDS reports its writer matched is refused by its stamp.
+    - The first answer waits until reply_publisher (the wrench the plant waits for) is
+      matched with every subscriber the graph lists on its topic: a reply published
+      before that is lost to the plant (DDS matches both ends independently).  The
+      odometry that came too early is kept and answered once matched.
+    Non-finite odometry is ignored with a warning; after SIGINT/SIGTERM/SIGHUP nothing
+    more is answered.
+    """
+
+    def __init__(self, node, answer: Callable[[Odometry], None], reply_publisher, poll_s: float = 0.005):
+        self.node, self.answer, self.reply_publisher = node, answer, reply_publisher
+        self.ready = False
+        self.pending: Odometry | None = None
+        self.refused = 0
+        self.last_stamp_ns: int | None = None
+        self.subscription = node.create_subscription(Odometry, ODOM_TOPIC, self._on_odom, LATEST_READER_QOS)
+        self._timer = node.create_timer(poll_s, self._answer_pending)
+
+    def _matched(self) -> bool:
+        matched = self.reply_publisher.get_subscription_count()
+        listed = len(self.node.get_subscriptions_info_by_topic(self.reply_publisher.topic_name))
+        # the plant creates its wrench readers before its odometry writer, so once its
+        # odometry arrives here the graph lists them
+        return matched >= listed
+
+    def _answer_pending(self) -> None:
+        if self.pending is None or SHUTDOWN.is_set() or not self._matched():
+            return
+        self.ready = True
+        self._timer.cancel()
+        msg, self.pending = self.pending, None
+        self.answer(msg)
+
+    def _on_odom(self, msg: Odometry) -> None:
+        if SHUTDOWN.is_set():
+            return
+        # both views: the matched count and the graph (discovery), whichever learns first
+        if (
+            not sole_publisher(self.subscription)
+            or self.node.count_publishers(self.subscription.topic_name) > 1
+        ):
+            self.refused += 1
+            topic = self.subscription.topic_name
+            names = sorted(
+                f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                for i in self.node.get_publishers_info_by_topic(topic)
+            )
+            self.node.get_logger().error(
+                f"odometry refused: {len(names)} publishers on {topic} ({', '.join(names)}); "
+                "only the plant may publish it",
+                throttle_duration_sec=1.0,
+            )
+            return
+        if not all(math.isfinite(v) for v in state_from_odometry(msg)):
+            self.node.get_logger().warning(
+                f"odometry stamped {stamp_to_ns(msg.header.stamp)} ns is not finite: ignored",
+                throttle_duration_sec=1.0,
+            )
+            return
+        stamp = stamp_to_ns(msg.header.stamp)
+        if self.last_stamp_ns is not None and not (
+            self.last_stamp_ns < stamp <= self.last_stamp_ns + MAX_ODOMETRY_STEP_NS
+        ):
+            # DDS reports a new writer's match some 50-100 ms after its first data can
+            # arrive (measured): the plant's stamps only move forward, by steps, so a
+            # stranger's in that window is refused here.
+            self.refused += 1
+            self.node.get_logger().error(
+                f"odometry refused: stamp {stamp * 1e-9:.3f} s after {self.last_stamp_ns * 1e-9:.3f} s is "
+                "not the plant's next step",
+                throttle_duration_sec=1.0,
+            )
+            return
+        self.last_stamp_ns = stamp
+        if self.ready:
+            self.answer(msg)
+        else:
+            self.pending = msg
+            self._answer_pending()

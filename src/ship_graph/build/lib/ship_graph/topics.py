@@ -1,0 +1,60 @@
+"""The graph's contract on the wire: topic names, frames, the QoS profiles, the sole-publisher rule.
+
+Topic names are relative, so the node namespace (default /ship, change it with
+`--ros-args -r __ns:=/other`) puts a second ship in the same graph.
+"""
+
+from __future__ import annotations
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+DEFAULT_NAMESPACE = "/ship"
+ODOM_TOPIC = "odom"
+CONTROL_WRENCH_TOPIC = "control/wrench"
+DISTURBANCE_WRENCH_TOPIC = "disturbance/wrench"
+WORLD_FRAME_ID = "world_ned"  # REP-103 suffix: x north, y east, z down
+BODY_FRAME_ID = "base_link_frd"  # x forward, y starboard, z down
+
+# QoS contract of the graph (docs/graph.md, "QoS contract").  All reliable.
+#
+# Writers keep a deep history and offer it to late readers (transient local).  A
+# transient-local writer matches readers of either durability, so any ROS 2 client
+# (default QoS: reliable, volatile, keep-last 10) hears the graph, and a recorder that
+# asks for transient local gets what was published before it matched.
+WRITER_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10_000,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+# Readers are volatile: a reader that asks for transient local refuses every volatile
+# writer (DDS's request-offered rule), which is the default of rclpy, rclcpp and `ros2
+# topic pub`.  Nothing is lost by it in lockstep: the plant publishes step 0 only once
+# every client's odometry reader and wrench writer are matched (`wait_for_graph`), and
+# the project's clients answer only once their wrench writer is matched with the plant.
+# The plant's inputs read keep-all: every wrench is seen, none dropped by a burst.
+ALL_READER_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_ALL,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+# Readers that answer the newest state only: the clients' odom.  In lockstep one odom is
+# outstanding at a time.
+LATEST_READER_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+
+
+def sole_publisher(subscription) -> bool:
+    """True while exactly one publisher is matched with subscription.
+
+    The plant is the only source of odometry and /clock in a run.  rclpy 7.1's message
+    info carries no publisher GID (measured: source and received timestamps and sequence
+    numbers only), so a message cannot be traced to its writer; what can be seen is how
+    many writers are matched.  DDS delivers a writer's data only after matching it, so
+    a second writer's message never arrives while this says True.
+    """
+    return subscription.get_publisher_count() == 1

@@ -1,0 +1,733 @@
+"""`ship-sim benchmark BENCH.yaml --out DIR`: controllers x tasks x conditions x seeds, on one ship.
+
+Is the Udwadia-Kalaba controller better than what a marine engineer would deploy, on the
+same ship in the same river?  Each run is a sample of the sweep engine (ship_sweep.engine,
+in-process, stepped in batches on Dask): the task's scenario with the controller's section
+(the Udwadia-Kalaba path group or constraints with Q^u on, or a `baseline` group, which the
+engine builds as the runner does: BaselineControllerNode), the condition's plant and
+disturbance parameters and the disturbance seed.  A controller of one's own (`--node
+controller=PROGRAM`) runs the same tasks and conditions over the real DDS graph
+(ship_bringup.runner.run), scored from its bag (rows `via: dds`).  Every row's metrics are
+ship_analysis.scoring.score, from the batch state or from the bag.
+
+Writes DIR/rows.parquet (one row per run), DIR/table.md (mean +- sd over the seeds per
+controller x task x condition, the best of each column in bold, failures counted) and
+DIR/figures/ (tracks per task, metric bars with the seeds' spread).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+CONTROLLERS = ("udwadia_kalaba", "los_pid", "los_ismc", "backstepping", "dp_pid")
+PATH_LAWS = ("los_pid", "los_ismc", "backstepping")
+LABELS = {
+    "udwadia_kalaba": "udwadia_kalaba (Q^c + Q^u)",
+    "los_pid": "los_pid",
+    "los_ismc": "los_ismc",
+    "backstepping": "backstepping (stand-in for [37])",
+    "dp_pid": "dp_pid",
+}
+# Q^u as the paper's sec. 6.2 (paper_path_sailing_compensated): the shipped controller, on in every condition
+PAPER_COMPENSATION = {
+    "enabled": True,
+    "switching": "cube",
+    "discretisation": "implicit",
+    "n": 6,
+    "k": 10.0,
+    "sigma": 1.0,
+    "beta0": 10.0,
+    "gamma": 0.035,
+    "alpha_c": 2.0,
+    "alpha0": 0.01,
+    "epsilon": 0.01,
+}
+KEYS = {"duration", "seeds", "seed", "corridor", "controllers", "tasks", "conditions"}
+CONDITION_KEYS = {"plant", "disturbance"}
+MAX_SEED = 2**63 - 1
+# (column of the table, score key, unit)
+COLUMNS = (
+    ("cross-track RMS", "cross_track_rms", "m"),
+    ("cross-track max", "cross_track_max", "m"),
+    ("IAE", "cross_track_iae", "m s"),
+    ("late RMS", "cross_track_late_rms", "m"),
+    ("late max", "cross_track_late_max", "m"),
+    ("late IAE", "cross_track_late_iae", "m s"),
+    ("heading RMS", "heading_rms", "rad"),
+    ("roll RMS", "roll_rms", "rad"),
+    ("roll max", "roll_max", "rad"),
+    ("speed RMS", "speed_rms", "m/s"),
+    ("∫|τ·ν| dt", "energy", "J"),
+    ("TV(τ)", "total_variation", "N, N m"),
+)
+
+
+class _Quoted(yaml.SafeDumper):
+    """Every string double-quoted: rcl's parameter-file parser reads a bare y or n as a bool."""
+
+
+_Quoted.add_representer(
+    str, lambda dumper, text: dumper.represent_scalar("tag:yaml.org,2002:str", text, style='"')
+)
+
+
+def dump(scenario: dict) -> str:
+    """A scenario file's text, as rcl's parameter-file parser reads it back."""
+    return yaml.dump(scenario, Dumper=_Quoted, sort_keys=False)
+
+
+class BenchmarkError(ValueError):
+    """A benchmark file or option that cannot run: one line, naming the field."""
+
+
+@dataclass
+class Task:
+    name: str
+    scenario: object  # ship_bringup.scenario.Scenario
+    path: dict | None  # the path group (curve, speed, direction, ...) or None: a set point
+    setpoint: list[float] | None  # [x, y, psi] of the start pose, held
+
+    @property
+    def kind(self) -> str:
+        return "path" if self.path else "station"
+
+
+@dataclass
+class Benchmark:
+    file: Path
+    duration: float
+    seeds: int
+    seed: int
+    corridor: float
+    controllers: list[str]
+    tasks: dict[str, Task]
+    conditions: dict[str, dict[str, dict]]
+
+
+def _number(where: str, value, low: float, integer: bool = False):
+    if isinstance(value, bool) or not isinstance(value, int if integer else (int, float)):
+        raise BenchmarkError(f"{where}: must be {'an integer' if integer else 'a number'}, got {value!r}")
+    if not (math.isfinite(value) and value >= low):
+        raise BenchmarkError(f"{where}: must be >= {low:g}, got {value!r}")
+    return value
+
+
+def load_benchmark(file: Path, seeds: int | None = None) -> Benchmark:
+    """The benchmark file, checked field by field (BenchmarkError naming the field)."""
+    from ship_bringup.scenario import ScenarioError, load_scenario
+
+    where = f"benchmark {file}"
+    try:
+        data = yaml.safe_load(Path(file).read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise BenchmarkError(f"{where}: cannot read it: {exc.strerror}") from exc
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
+        raise BenchmarkError(f"{where}: not valid YAML: {' '.join(str(exc).split())[:200]}") from exc
+    if not isinstance(data, dict):
+        raise BenchmarkError(f"{where}: must be a mapping of {', '.join(sorted(KEYS))}")
+    unknown = sorted(set(data) - KEYS)
+    if unknown:
+        raise BenchmarkError(f"{where}: unknown field(s) {', '.join(map(str, unknown))}")
+    for key in ("controllers", "tasks", "conditions"):
+        if key not in data:
+            raise BenchmarkError(f"{where}: {key}: missing")
+    duration = float(_number(f"{where}: duration", data.get("duration", 60.0), 0.01))
+    n_seeds = _number(f"{where}: seeds", data.get("seeds", 3), 1, integer=True)
+    if seeds is not None:
+        n_seeds = _number("--seeds", seeds, 1, integer=True)
+    first_seed = _number(f"{where}: seed", data.get("seed", 1), 0, integer=True)
+    if first_seed + n_seeds - 1 > MAX_SEED:
+        raise BenchmarkError(f"{where}: seed: seed + seeds - 1 must be <= {MAX_SEED}")
+    corridor = float(_number(f"{where}: corridor", data.get("corridor", 5.0), 1e-9))
+    controllers = data["controllers"]
+    if not isinstance(controllers, list) or not controllers:
+        raise BenchmarkError(f"{where}: controllers: a non-empty list of {', '.join(CONTROLLERS)}")
+    for i, name in enumerate(controllers):
+        if name not in CONTROLLERS:
+            raise BenchmarkError(f"{where}: controllers[{i}]: '{name}' is none of {', '.join(CONTROLLERS)}")
+    if len(set(controllers)) != len(controllers):
+        raise BenchmarkError(f"{where}: controllers: a controller is named twice")
+    tasks_in = data["tasks"]
+    if not isinstance(tasks_in, dict) or not tasks_in:
+        raise BenchmarkError(f"{where}: tasks: a mapping of task names to {{scenario: NAME_OR_FILE}}")
+    tasks: dict[str, Task] = {}
+    for name, spec in tasks_in.items():
+        at = f"{where}: tasks.{name}"
+        if not isinstance(spec, dict) or set(spec) != {"scenario"} or not isinstance(spec["scenario"], str):
+            raise BenchmarkError(f"{at}: must be {{scenario: NAME_OR_FILE}}")
+        target = spec["scenario"]  # a shipped name, or a file (relative to the benchmark file's folder)
+        relative = Path(file).parent / target
+        if target.endswith((".yaml", ".yml")) and not Path(target).is_absolute() and relative.exists():
+            target = str(relative)
+        try:
+            scenario = load_scenario(target)
+        except ScenarioError as exc:
+            raise BenchmarkError(f"{at}.scenario: {exc}") from exc
+        tasks[str(name)] = _task(at, str(name), scenario)
+    conditions_in = data["conditions"]
+    if not isinstance(conditions_in, dict) or not conditions_in:
+        raise BenchmarkError(
+            f"{where}: conditions: a mapping of condition names to {{plant: .., disturbance: ..}}"
+        )
+    conditions: dict[str, dict[str, dict]] = {}
+    for name, spec in conditions_in.items():
+        at = f"{where}: conditions.{name}"
+        spec = {} if spec is None else spec
+        if not isinstance(spec, dict):
+            raise BenchmarkError(f"{at}: must be a mapping with plant and/or disturbance")
+        bad = sorted(set(spec) - CONDITION_KEYS)
+        if bad:
+            raise BenchmarkError(f"{at}: unknown field(s) {', '.join(map(str, bad))} (plant, disturbance)")
+        for key, section in spec.items():
+            if not isinstance(section, dict):
+                raise BenchmarkError(f"{at}.{key}: must be a mapping of parameters")
+        if "seed" in spec.get("disturbance", {}):
+            raise BenchmarkError(f"{at}.disturbance.seed: the seeds are the benchmark's (seed, seeds)")
+        conditions[str(name)] = {k: dict(v) for k, v in spec.items()}
+    bench = Benchmark(
+        Path(file), duration, n_seeds, first_seed, corridor, list(controllers), tasks, conditions
+    )
+    if not combinations(bench):
+        raise BenchmarkError(f"{where}: controllers: none of them does any of the tasks")
+    return bench
+
+
+def _task(at: str, name: str, scenario) -> Task:
+    parameters = scenario.parameters
+    if "plant" not in parameters or "controller" not in parameters:
+        raise BenchmarkError(f"{at}.scenario: {scenario.path} needs a plant and a controller section")
+    controller = parameters["controller"]
+    if "baseline" in controller:
+        raise BenchmarkError(
+            f"{at}.scenario: {scenario.path} runs a baseline: a task is the Udwadia-Kalaba scenario of it"
+        )
+    path = controller.get("path")
+    pose = parameters["plant"].get("initial_pose", [0.0] * 6)
+    setpoint = None
+    if path is None:
+        setpoint = [float(pose[0]), float(pose[1]), float(pose[5])]
+    elif not isinstance(path, dict) or "curve" not in path:
+        raise BenchmarkError(f"{at}.scenario: {scenario.path}: controller path group without a curve")
+    return Task(name, scenario, dict(path) if path else None, setpoint)
+
+
+def applies(controller: str, task: Task) -> bool:
+    """Which controller does which task: the path laws a path, dp_pid a set point, Udwadia-Kalaba both."""
+    if controller in PATH_LAWS:
+        return task.kind == "path"
+    if controller == "dp_pid":
+        return task.kind == "station"
+    return True
+
+
+def combinations(bench: Benchmark) -> list[tuple[str, str, str]]:
+    return [
+        (c, t, k)
+        for t, task in bench.tasks.items()
+        for k in bench.conditions
+        for c in bench.controllers
+        if applies(c, task)
+    ]
+
+
+def seeds_of(bench: Benchmark, condition: str) -> list[int]:
+    """The disturbance seeds of a condition; one run (seed 0) when it has no disturbance to seed."""
+    if "disturbance" in bench.conditions[condition]:
+        return list(range(bench.seed, bench.seed + bench.seeds))
+    return [0]
+
+
+def _merge(base: dict, extra: dict) -> dict:
+    out = copy.deepcopy(base)
+    for key, value in extra.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def controller_section(controller: str, task: Task) -> dict:
+    """The controller's ros__parameters for a task (a baseline: the `baseline` group the runner reads)."""
+    section = task.scenario.parameters["controller"]
+    if controller == "udwadia_kalaba":
+        return _merge(section, {"compensation": PAPER_COMPENSATION})
+    roll = section.get("constraints", {}).get("roll", {})
+    law = {
+        "law": controller,
+        "roll_alpha": float(roll.get("alpha", 4.0)),
+        "roll_beta": float(roll.get("beta", 4.0)),
+    }
+    if controller == "dp_pid":
+        return {"baseline": law | {"dp": {"setpoint": task.setpoint, "alpha": 1.0, "beta": 2.0}}}
+    return {"baseline": law, "path": copy.deepcopy(task.path)}
+
+
+def scenario_of(bench: Benchmark, controller: str | None, task: str, condition: str) -> dict:
+    """The scenario (a dict) of one run; controller None: the task's own section (a --node replaces it)."""
+    t = bench.tasks[task]
+    cond = bench.conditions[condition]
+    plant = _merge(t.scenario.parameters["plant"], cond.get("plant", {}))
+    plant["duration"] = bench.duration
+    disturbed = "disturbance" in cond
+    plant["required_inputs"] = ["control", "disturbance"] if disturbed else ["control"]
+    out = {"/**/plant": {"ros__parameters": plant}}
+    section = controller_section(controller, t) if controller else t.scenario.parameters["controller"]
+    out["/**/controller"] = {"ros__parameters": section}
+    if disturbed:
+        out["/**/disturbance"] = {"ros__parameters": copy.deepcopy(cond["disturbance"])}
+    out["/**/recorder"] = {
+        "ros__parameters": {"clients": ["controller"] + (["disturbance"] if disturbed else [])}
+    }
+    return out
+
+
+def score_spec(bench: Benchmark, task: str) -> dict:
+    t = bench.tasks[task]
+    if t.path:
+        return {
+            "path": {
+                "curve": t.path["curve"],
+                "speed": float(t.path.get("speed", 1.0)),
+                "direction": int(t.path.get("direction", 1)),
+            },
+            "corridor": bench.corridor,
+        }
+    return {"setpoint": t.setpoint, "corridor": bench.corridor}
+
+
+def plan(bench: Benchmark) -> list[list[dict]]:
+    """The engine's tasks, one chunk per controller x task x condition (its seeds stepped together)."""
+    chunks, index = [], 0
+    for controller, task, condition in combinations(bench):
+        text = dump(scenario_of(bench, controller, task, condition))
+        disturbed = "disturbance" in bench.conditions[condition]
+        chunk = []
+        for seed in seeds_of(bench, condition):
+            overrides = {"plant": {}, "controller": {}} | (
+                {"disturbance": {"seed": seed}} if disturbed else {}
+            )
+            chunk.append(
+                {
+                    "index": index,
+                    "draw": index,
+                    "seed": seed,
+                    "parameters": {},
+                    "labels": {
+                        "controller": controller,
+                        "label": _label(controller),
+                        "task": task,
+                        "condition": condition,
+                        "via": "in-process",
+                    },
+                    "scenario_text": text,
+                    "overrides": overrides,
+                    "score": score_spec(bench, task),
+                }
+            )
+            index += 1
+        chunks.append(chunk)
+    return chunks
+
+
+def check(bench: Benchmark, chunks: list[list[dict]]) -> None:
+    """Every run's nodes built once, in-process, before any runs: a bad parameter refused naming the run."""
+    from .engine import build_task, building
+
+    with building():
+        for chunk in chunks:
+            task = chunk[0]
+            labels = task["labels"]
+            try:
+                build_task(task)
+            except Exception as exc:  # the node's own one-line reason
+                reason = " ".join(str(exc).split())
+                raise BenchmarkError(
+                    f"benchmark {bench.file}: conditions.{labels['condition']} with tasks.{labels['task']} "
+                    f"and {labels['controller']}: {reason}"
+                ) from exc
+
+
+# ---- running -----------------------------------------------------------------------------
+
+
+def run_in_process(chunks: list[list[dict]], scheduler: str | None, workers: int) -> list[dict]:
+    from distributed import as_completed
+
+    from .execution import _client, run_tasks
+
+    client, cluster = _client(scheduler, workers)
+    parent = None if scheduler else os.getpid()
+    rows: list[dict] = []
+    try:
+        futures = [client.submit(run_tasks, chunk, parent, True, pure=False) for chunk in chunks]
+        for future in as_completed(futures):
+            rows += future.result()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return rows
+
+
+def run_dds(bench: Benchmark, name: str, program: list[str], out: Path, first_index: int) -> list[dict]:
+    """The stranger's controller on every task and condition over the DDS graph, scored from its bags."""
+    import numpy as np
+
+    from ship_analysis.analysis import read_bag
+    from ship_analysis.scoring import bag_arrays, score, track
+    from ship_bringup.runner import run
+    from ship_bringup.scenario import load_scenario
+
+    label = f"node:{Path(program[-1]).stem}"
+    rows, index = [], first_index
+    for task in bench.tasks:
+        for condition in bench.conditions:
+            for seed in seeds_of(bench, condition):
+                start = time.perf_counter()
+                folder = out / "dds" / f"{Path(program[-1]).stem}-{task}-{condition}-s{seed}"
+                folder.parent.mkdir(parents=True, exist_ok=True)
+                scenario = scenario_of(bench, None, task, condition)
+                if "/**/disturbance" in scenario:
+                    scenario["/**/disturbance"]["ros__parameters"]["seed"] = seed
+                file = folder.parent / f"{folder.name}.yaml"
+                file.write_text(dump(scenario), encoding="utf-8")
+                row = {
+                    "index": index,
+                    "draw": index,
+                    "seed": seed,
+                    "controller": label,
+                    "label": f"{label} (over DDS)",
+                    "task": task,
+                    "condition": condition,
+                    "via": "dds",
+                }
+                index += 1
+                result = run(load_scenario(str(file)), folder, programs={name: program}, wall_timeout=600.0)
+                bag = folder / "bag"
+                try:
+                    data = read_bag(bag)
+                    odom_t, states = data.odom.t, data.odom.values
+                    w = data.wrenches.get("control/wrench")
+                    tau = bag_arrays(odom_t, w.t, w.values) if w is not None else np.zeros((len(odom_t), 6))
+                    scores = score(
+                        odom_t,
+                        states,
+                        tau,
+                        score_spec(bench, task),
+                        bench.corridor,
+                        duration_s=bench.duration,
+                    )
+                    row |= {f"score.{k}": v for k, v in scores.items()}
+                    row |= track(odom_t, states, score_spec(bench, task))
+                    row["status"] = "ok" if result.ok else "failed"
+                    row["reason"] = "; ".join(f"{n}: {why}" for n, why in result.failures.items())[:2000]
+                except Exception as exc:
+                    row |= {
+                        "status": "error",
+                        "reason": " ".join(str(exc).split())[:2000],
+                        "score.failed": True,
+                        "score.failure": "no bag",
+                    }
+                row["bag"] = str(bag)
+                row["wall_s"] = time.perf_counter() - start
+                rows.append(row)
+    return rows
+
+
+def write_rows(out: Path, rows: list[dict]) -> Path:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    columns: dict[str, None] = {}
+    for row in rows:
+        columns |= dict.fromkeys(row)
+    table = pa.Table.from_pylist([{c: r.get(c) for c in columns} for r in rows])
+    path = out / "rows.parquet"
+    pq.write_table(table, path)
+    return path
+
+
+# ---- the table and the figures -------------------------------------------------------------
+
+
+def _groups(rows: list[dict]) -> dict[tuple[str, str], dict[str, list[dict]]]:
+    """(task, condition) -> controller label -> its rows, in the order first seen."""
+    out: dict[tuple[str, str], dict[str, list[dict]]] = {}
+    for row in sorted(rows, key=lambda r: r["index"]):
+        out.setdefault((row["task"], row["condition"]), {}).setdefault(row["controller"], []).append(row)
+    return out
+
+
+def _label(controller: str) -> str:
+    return LABELS.get(controller, controller)
+
+
+def _stats(rows: list[dict], key: str) -> tuple[float, float]:
+    import numpy as np
+
+    values = np.array([r.get(f"score.{key}") for r in rows], dtype=float)
+    values = values[np.isfinite(values)]
+    if not values.size:
+        return float("nan"), float("nan")
+    return float(values.mean()), float(values.std(ddof=1)) if values.size > 1 else 0.0
+
+
+def _fmt(mean: float, sd: float) -> str:
+    if not math.isfinite(mean):
+        return "—"
+    return f"{mean:.3g} ± {sd:.2g}"
+
+
+def table(rows: list[dict]) -> str:
+    """Markdown: one line per task x condition x controller, mean ± sd over the seeds, best in bold."""
+    head = ["task", "condition", "controller", "via", "runs", "failed"] + [
+        f"{c} ({u})" for c, _, u in COLUMNS
+    ]
+    lines = [
+        "| " + " | ".join(head) + " |",
+        "| " + " | ".join(["---"] * 4 + ["---:"] * (len(head) - 4)) + " |",
+    ]
+    for (task, condition), by_controller in _groups(rows).items():
+        stats = {c: {key: _stats(rs, key) for _, key, _ in COLUMNS} for c, rs in by_controller.items()}
+        best = {}
+        for _, key, _ in COLUMNS:
+            means = [s[key][0] for s in stats.values() if math.isfinite(s[key][0])]
+            best[key] = min(means) if means and len(stats) > 1 else None
+        for controller, rs in by_controller.items():
+            failed = [r for r in rs if r.get("score.failed") or r.get("status") == "error"]
+            when = [r.get("score.failed_at_s") for r in failed if r.get("score.failed_at_s") is not None]
+            failed_text = f"{len(failed)}" + (
+                f" (from {min(when):.3g} s)" if when and all(math.isfinite(w) for w in when) else ""
+            )
+            cells = [task, condition, _label(controller), rs[0].get("via", ""), str(len(rs)), failed_text]
+            for _, key, _ in COLUMNS:
+                mean, sd = stats[controller][key]
+                text = _fmt(mean, sd)
+                cells.append(f"**{text}**" if best[key] is not None and mean == best[key] else text)
+            lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def figures(rows: list[dict], bench: Benchmark, out: Path) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from ship_recorder.frames import path_function
+
+    folder = out / "figures"
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    groups = _groups(rows)
+    for task_name, task in bench.tasks.items():
+        conditions = [c for c in bench.conditions if (task_name, c) in groups]
+        if not conditions:
+            continue
+        fig, axes = plt.subplots(1, len(conditions), figsize=(6 * len(conditions), 5), squeeze=False)
+        for ax, condition in zip(axes[0], conditions, strict=True):
+            xs, ys = [], []
+            for controller, rs in groups[(task_name, condition)].items():
+                for j, r in enumerate(rs):
+                    x, y = r.get("track.x"), r.get("track.y")
+                    if x is None:
+                        continue
+                    xs += list(x)
+                    ys += list(y)
+                    ax.plot(
+                        y,
+                        x,
+                        lw=1.0,
+                        alpha=0.9 if j == 0 else 0.35,
+                        label=_label(controller) if j == 0 else None,
+                        color=None if j == 0 else ax.lines[-1].get_color(),
+                    )
+            if xs:
+                pad = 2.0
+                x0, x1, y0, y1 = min(xs) - pad, max(xs) + pad, min(ys) - pad, max(ys) + pad
+                if task.path:
+                    f, _ = path_function(task.path["curve"])
+                    gx, gy = np.meshgrid(np.linspace(x0, x1, 400), np.linspace(y0, y1, 400))
+                    ax.contour(gy, gx, f(gx, gy), levels=[0.0], colors="k", linewidths=0.8, linestyles="--")
+                else:
+                    ax.plot(task.setpoint[1], task.setpoint[0], "k+", ms=12)
+            ax.set_title(f"{task_name}, {condition} (all seeds)")
+            ax.set_xlabel("east y (m)")
+            ax.set_ylabel("north x (m)")
+            ax.set_aspect("equal", adjustable="datalim")
+            ax.legend(fontsize=7)
+        fig.tight_layout()
+        path = folder / f"tracks-{task_name}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    for task_name in bench.tasks:
+        conditions = [c for c in bench.conditions if (task_name, c) in groups]
+        if not conditions:
+            continue
+        fig, axes = plt.subplots(1, len(conditions), figsize=(6 * len(conditions), 4), squeeze=False)
+        for ax, condition in zip(axes[0], conditions, strict=True):
+            for controller, rs in groups[(task_name, condition)].items():
+                color = None
+                for j, r in enumerate(rs):
+                    if r.get("track.t") is None:
+                        continue
+                    e = np.maximum(np.abs(np.array(r["track.cross_track"], dtype=float)), 1e-16)
+                    (line,) = ax.semilogy(
+                        r["track.t"],
+                        e,
+                        lw=0.8,
+                        alpha=0.9 if j == 0 else 0.35,
+                        color=color,
+                        label=_label(controller) if j == 0 else None,
+                    )
+                    color = line.get_color()
+            ax.axhline(bench.corridor, color="k", lw=0.6, ls=":")
+            ax.set_title(f"{task_name}, {condition} (all seeds; dotted: the corridor)", fontsize=9)
+            ax.set_xlabel("t (s)")
+            what = "|cross-track error|" if bench.tasks[task_name].path else "distance to the set point"
+            ax.set_ylabel(f"{what} (m)")
+            ax.legend(fontsize=7)
+        fig.tight_layout()
+        path = folder / f"errors-{task_name}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    shown = (
+        ("cross-track RMS (m)", "cross_track_rms"),
+        ("late cross-track max (m)", "cross_track_late_max"),
+        ("∫|τ·ν| dt (J)", "energy"),
+        ("TV(τ)", "total_variation"),
+    )
+    for task_name in bench.tasks:
+        conditions = [c for c in bench.conditions if (task_name, c) in groups]
+        if not conditions:
+            continue
+        controllers = list(dict.fromkeys(c for k in conditions for c in groups[(task_name, k)]))
+        fig, axes = plt.subplots(1, len(shown), figsize=(4.5 * len(shown), 4), squeeze=False)
+        width = 0.8 / max(1, len(conditions))
+        for ax, (title, key) in zip(axes[0], shown, strict=True):
+            for j, condition in enumerate(conditions):
+                means, sds, lows = [], [], []
+                for c in controllers:
+                    rs = groups[(task_name, condition)].get(c, [])
+                    m, s = _stats(rs, key) if rs else (float("nan"), float("nan"))
+                    values = np.array([r.get(f"score.{key}") for r in rs], dtype=float)
+                    means.append(m)
+                    sds.append(s)
+                    lows.append(np.nanmin(values) if values.size else float("nan"))
+                x = np.arange(len(controllers)) + j * width
+                ax.bar(x, means, width, label=condition, alpha=0.8)
+                for i, c in enumerate(controllers):
+                    values = [r.get(f"score.{key}") for r in groups[(task_name, condition)].get(c, [])]
+                    ax.plot([x[i]] * len(values), values, "k.", ms=3)
+            ax.set_yscale("log")
+            ax.set_xticks(np.arange(len(controllers)) + width * (len(conditions) - 1) / 2)
+            ax.set_xticklabels([_label(c).replace(" (", "\n(") for c in controllers], fontsize=6, rotation=30)
+            ax.set_title(title, fontsize=9)
+            ax.legend(fontsize=7)
+        fig.suptitle(f"{task_name}: mean over seeds (bars), each seed (dots)")
+        fig.tight_layout()
+        path = folder / f"bars-{task_name}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+# ---- the verb --------------------------------------------------------------------------------
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "benchmark",
+        help="controllers x tasks x conditions x seeds on the same ship: rows, table.md, figures",
+        description="ship-sim benchmark BENCH.yaml --out DIR [--seeds N] [--scheduler ADDR] "
+        "[--node controller=PROGRAM]",
+    )
+    p.add_argument("file", type=Path, help="a benchmark file (benchmarks/controllers.yaml)")
+    p.add_argument("--out", type=Path, required=True, help="output folder, new or empty")
+    p.add_argument(
+        "--seeds", type=int, help="disturbance seeds per condition with a disturbance (default: the file's)"
+    )
+    p.add_argument(
+        "--scheduler", help="a running Dask scheduler, e.g. tcp://host:8786 (default: a LocalCluster)"
+    )
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="LocalCluster worker processes")
+    p.add_argument(
+        "--node",
+        action="append",
+        default=[],
+        metavar="controller=PROGRAM",
+        help="also score this controller (FILE.py or -m MODULE) on every task and condition over the DDS "
+        "graph (its rows: via dds)",
+    )
+
+
+def main(args) -> int:
+    """Exit 0 done, 2 a bad benchmark file or option (nothing run)."""
+    from ship_bringup.runner import RunError, check_program, node_program
+
+    start = time.perf_counter()
+    try:
+        programs = []
+        for spec in args.node:
+            try:
+                name, program = node_program(spec)
+                check_program(name, program)  # the runner's own check: a file to read, a module to import
+            except RunError as exc:
+                raise BenchmarkError(str(exc)) from exc
+            if name != "controller":
+                raise BenchmarkError(
+                    f"--node {spec}: only the controller is benchmarked (controller=PROGRAM)"
+                )
+            programs.append((name, program))
+        if args.workers < 1:
+            raise BenchmarkError("--workers: must be >= 1")
+        if args.out.exists() and (not args.out.is_dir() or any(args.out.iterdir())):
+            raise BenchmarkError(f"--out {args.out}: exists and is not an empty folder")
+        bench = load_benchmark(args.file, args.seeds)
+        chunks = plan(bench)
+        check(bench, chunks)
+        if args.scheduler:
+            from .execution import connect
+
+            connect(args.scheduler).close()
+    except BenchmarkError as exc:
+        print(f"ship-sim benchmark: {exc}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # connect's SweepError and the like: one line
+        print(f"ship-sim benchmark: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+    args.out.mkdir(parents=True, exist_ok=True)
+    runs = sum(len(c) for c in chunks)
+    print(
+        f"ship-sim benchmark: {runs} runs in-process on Dask ({len(chunks)} controller x task x condition)",
+        file=sys.stderr,
+        flush=True,
+    )
+    rows = run_in_process(chunks, args.scheduler, args.workers)
+    for name, program in programs:
+        print(f"ship-sim benchmark: {program[-1]} over DDS", file=sys.stderr, flush=True)
+        rows += run_dds(bench, name, program, args.out, len(rows))
+    rows.sort(key=lambda r: r["index"])
+    write_rows(args.out, rows)
+    (args.out / "table.md").write_text(table(rows), encoding="utf-8")
+    figures(rows, bench, args.out)
+    failed = sum(bool(r.get("score.failed")) or r.get("status") == "error" for r in rows)
+    print(
+        f"ship-sim benchmark: {len(rows)} runs, {failed} failed; {args.out / 'table.md'}, "
+        f"{args.out / 'rows.parquet'}, figures in {args.out / 'figures'}; "
+        f"{time.perf_counter() - start:.1f} s wall"
+    )
+    return 0

@@ -1,0 +1,101 @@
+"""The Docker image's default run works with the library versions the image gets.
+
+No Docker engine runs here, so a venv stands in for the image: the versions Ubuntu noble's
+apt packages give (the Dockerfile's `noble-versions:` line), the Dockerfile's pip pins, and
+the ROS wheels standing in for the image's ROS.  In it, the image's own command
+(`python3 -m ship_bringup.cli run paper_uncertain_compensated`, what docker/entrypoint.sh
+execs) runs on the sources (PYTHONPATH, as the workspace's install puts them on the path),
+and its numbers are compared with the same run in this project's venv.  Slow (a venv of
+about 40 wheels and a numba compile: 3-4 min), so it is one test.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCKERFILE = (ROOT / "docker" / "Dockerfile").read_text()
+PIN = re.compile(r"[A-Za-z0-9_.-]+==[A-Za-z0-9_.+-]+")
+
+
+def noble_versions() -> list[str]:
+    (line,) = re.findall(r"^# noble-versions: (.*)$", DOCKERFILE, re.MULTILINE)
+    return PIN.findall(line)
+
+
+def pip_pins() -> list[str]:
+    """The pins of the Dockerfile's `pip3 install` (with its continuation lines)."""
+    (command,) = re.findall(r"pip3 install ((?:.*\\\n)*.*)", DOCKERFILE)
+    return PIN.findall(command)
+
+
+def ros_wheels() -> list[str]:
+    lines = (ROOT / "requirements.txt").read_text().splitlines()
+    return [line for line in lines if line.startswith("ros-jazzy-")]
+
+
+def test_the_dockerfile_names_every_library_the_image_installs_from_apt():
+    pinned = {pin.split("==")[0].lower() for pin in noble_versions()}
+    (command,) = re.findall(r"apt-get install (.*?)&& rm", DOCKERFILE, re.DOTALL)
+    apt = set(re.findall(r"python3-([a-z0-9]+)", command)) - {"pip", "pytest", "hypothesis"}
+    assert apt == {"numpy", "numba", "scipy", "sympy", "matplotlib", "yaml", "setproctitle"}
+    assert pinned == (apt - {"yaml"}) | {"pyyaml"}
+    assert {"rosbags", "dask", "distributed", "pyarrow", "foxglove-sdk"} <= {
+        p.split("==")[0] for p in pip_pins()
+    }
+
+
+def _run(python: str, out: Path, env: dict[str, str]) -> dict:
+    """ship-sim's run on a free domain of its own (ROS_DOMAIN_ID unset), as the image's default."""
+    result = subprocess.run(
+        [python, "-m", "ship_bringup.cli", "run", "paper_uncertain_compensated", "--duration", "1.0"]
+        + ["--out", str(out)],
+        env={k: v for k, v in env.items() if k != "ROS_DOMAIN_ID"},
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-2000:]
+    return json.loads((out / "metrics.json").read_text())
+
+
+def test_the_images_default_run_works_with_noble_versions_and_gives_the_same_numbers(tmp_path):
+    venv = tmp_path / "noble"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=120)
+    python = str(venv / "bin" / "python")
+    install = subprocess.run(
+        [python, "-m", "pip", "install", "--quiet", "--disable-pip-version-check"]
+        + noble_versions()
+        + pip_pins()
+        + ros_wheels(),
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert install.returncode == 0, install.stderr[-3000:]
+    got = subprocess.run(
+        [python, "-c", "import importlib.metadata as m, sys; print(*(m.version(n) for n in sys.argv[1:]))"]
+        + [pin.split("==")[0] for pin in noble_versions()],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.split()
+    assert got == [pin.split("==")[1] for pin in noble_versions()]  # pip kept noble's versions
+
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(str(p) for p in sorted((ROOT / "src").glob("ship_*")))
+    env["NUMBA_CACHE_DIR"] = str(tmp_path / "numba-cache")  # not the source tree's cache of this venv's numba
+    noble = _run(python, tmp_path / "noble-run", env)
+    ours = _run(sys.executable, tmp_path / "our-run", dict(os.environ))
+    assert noble["messages"] == ours["messages"]
+    for metric in ("roll_error", "path_error", "control/wrench_norm"):
+        for key, value in ours[metric].items():
+            if isinstance(value, float):
+                assert noble[metric][key] == pytest.approx(value, rel=1e-6, abs=1e-12), (metric, key)
