@@ -105,3 +105,76 @@ def test_live_on_a_port_in_use_is_one_line_naming_it(tmp_path):
     assert done.returncode == 2, done.stderr
     assert done.stderr.strip().startswith(f"ship-sim: --live {port}: 127.0.0.1:{port} cannot be served")
     assert not (tmp_path / "run").exists()
+
+
+async def tune(port: int, timeout_s: float) -> tuple[dict, dict]:
+    """Foxglove's Parameters panel as a client: every parameter, then wind.speed := 12 (an integer,
+    as Foxglove sends a whole number) and compensation.k := 20.5; the two parameterValues answers."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        try:
+            ws = await websockets.connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"])
+            break
+        except OSError:
+            assert time.monotonic() < deadline, "no live view within the timeout"
+            await asyncio.sleep(0.1)
+    answers = {}
+    async with ws:
+        info = json.loads(await ws.recv())
+        assert "parameters" in info["capabilities"], info
+        requests = [
+            {"op": "getParameters", "parameterNames": [], "id": "all"},
+            {
+                "op": "setParameters",
+                "parameters": [
+                    {"name": "/ship/disturbance.wind.speed", "value": 12},
+                    {"name": "/ship/controller.compensation.k", "value": 20.5},
+                    {"name": "/ship/controller.compensation.n", "value": 3},  # read-only: not offered
+                ],
+                "id": "set",
+            },
+        ]
+        for request in requests:
+            await ws.send(json.dumps(request))
+            while request["id"] not in answers:
+                frame = await asyncio.wait_for(ws.recv(), max(0.1, deadline - time.monotonic()))
+                if isinstance(frame, str) and json.loads(frame)["op"] == "parameterValues":
+                    message = json.loads(frame)
+                    answers[message.get("id")] = {p["name"]: p.get("value") for p in message["parameters"]}
+    return answers["all"], answers["set"]
+
+
+def test_foxglove_sets_the_wind_and_a_qu_gain_during_a_run_and_the_bag_has_it(tmp_path):
+    from rosbags.highlevel import AnyReader
+
+    port = free_port()
+    run = subprocess.Popen(
+        [sys.executable, "-m", "ship_bringup.cli", "run", "paper_uncertain_compensated", "--duration", "6"]
+        + ["--realtime", "--no-analyze", "--live", str(port), "--out", str(tmp_path / "run")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        offered, after = asyncio.run(tune(port, timeout_s=60))
+        out, err = run.communicate(timeout=60)
+    finally:
+        if run.poll() is None:
+            run.kill()
+    assert run.returncode == 0, err[-2000:]
+    assert offered["/ship/disturbance.wind.speed"] == 8.0  # the scenario's
+    assert offered["/ship/controller.compensation.k"] == 10.0
+    assert "/ship/controller.compensation.n" not in offered  # read-only parameters are not offered
+    assert not any(name.startswith("/ship/plant.") for name in offered)  # the plant is not a client
+    assert after == {"/ship/disturbance.wind.speed": 12.0, "/ship/controller.compensation.k": 20.5}
+    with AnyReader([tmp_path / "run" / "bag"]) as reader:
+        events = [
+            reader.deserialize(raw, c.msgtype)
+            for c, _, raw in reader.messages()
+            if c.topic == "/parameter_events"
+        ]
+    changes = {(e.node, p.name, p.value.double_value) for e in events for p in e.changed_parameters}
+    assert changes == {
+        ("/ship/disturbance", "wind.speed", 12.0),
+        ("/ship/controller", "compensation.k", 20.5),
+    }

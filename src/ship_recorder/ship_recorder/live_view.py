@@ -5,7 +5,9 @@ markers (ship_recorder.frames) for the bag; the live view logs the same bytes on
 SDK channel per topic (schema: the ROS 2 message definition, encoding cdr), so Foxglove
 (Open connection, Foxglove WebSocket, ws://127.0.0.1:PORT) shows the ship while it sails,
 with the shipped layout (ship_bringup/foxglove/ship_sil_layout.json).  The simulated time is
-broadcast (the Time capability), so Foxglove's clock is the run's.
+broadcast (the Time capability), so Foxglove's clock is the run's.  The nodes' live
+parameters (the Q^u gains, the wind) are in Foxglove's Parameters panel and can be set
+there (ship_recorder.live_parameters).
 
 Nothing is sent while no client subscribes a channel (Channel.has_sinks); the server listens
 on 127.0.0.1 only by default.  The Foxglove SDK is the server: no tf2_msgs needed in the
@@ -24,7 +26,11 @@ class LiveViewError(RuntimeError):
 class LiveView:
     """A Foxglove WebSocket server with one channel per recorded topic."""
 
-    def __init__(self, typestore, port: int, host: str = "127.0.0.1", name: str = "ship SIL") -> None:
+    def __init__(
+        self, typestore, port: int, host: str = "127.0.0.1", name: str = "ship SIL", parameters=None
+    ) -> None:
+        """parameters: a foxglove ServerListener answering for the graph's parameters
+        (ship_recorder.live_parameters), or None: no Parameters capability."""
         import foxglove
 
         self._foxglove = foxglove
@@ -35,7 +41,9 @@ class LiveView:
                 name=name,
                 host=host,
                 port=port,
-                capabilities=[foxglove.Capability.Time],
+                capabilities=[foxglove.Capability.Time]
+                + ([foxglove.Capability.Parameters] if parameters is not None else []),
+                server_listener=parameters,
                 supported_encodings=["cdr"],
                 context=self.context,
             )

@@ -245,10 +245,12 @@ class RecorderNode(Node):
         self.typestore = get_typestore(Stores.ROS2_JAZZY)
         self.live = None
         if live_port:
+            from .live_parameters import LiveParameters
             from .live_view import LiveView, LiveViewError
 
             try:
-                self.live = LiveView(self.typestore, live_port, live_host)
+                parameters = LiveParameters(self, [c for c in clients if c != "plant"])
+                self.live = LiveView(self.typestore, live_port, live_host, parameters=parameters)
             except LiveViewError as exc:
                 raise ValueError(f"parameter 'live_port': {exc}") from None
             self.get_logger().info(f"live view on {self.live.url} (Foxglove: Open connection)")
