@@ -46,9 +46,12 @@ format: $(STAMP)
 	$(VENV)/bin/ruff format .
 	$(VENV)/bin/ruff check --fix .
 
-# The performance report (one table, every row measured in one run); the switching study;
+# The graph's speed as a user measures it (ship-sim run from a shell, /clock counted outside,
+# the ping-pong in the same run, a py-spy profile per process); the performance report (one
+# table, every row measured in one run); the switching study;
 # the sweep engine; the allocation solvers side by side.
 bench: $(STAMP)
+	$(PY) bench/graph_as_user.py --profile
 	$(PY) bench/report.py
 	$(PY) bench/switching_forms.py
 	$(PY) bench/bench_sweep.py
