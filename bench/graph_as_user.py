@@ -11,8 +11,9 @@ advanced over the middle 80 % of the /clock heard, over the wall time that took,
 of dt = 0.01 s.  (This listener is a reader of /clock the plant publishes to, as the
 runner's own progress listener and the recorder are: it is counted as a user counts.)
 
---profile: one more run, with py-spy recording each node process (the runner's children)
-for 8 s of its stepping, and a table per process of where its samples went: waiting
+--profile: one more run (60 s simulated at least), with py-spy recording each node process
+(the runner's children) for 8 s of its stepping (py-spy pauses a process to read its stack,
+250 times a second: that run's rate is lower), and a table per process of where its samples went: waiting
 (py-spy saw the thread idle), messaging (rclpy publish/take, message classes), the
 executor (rclpy's executor Python), numerics (numba kernels, numpy), the project's own
 per-step Python, and recording (the recorder's decoding and writing).
@@ -23,6 +24,7 @@ from __future__ import annotations
 import argparse
 import collections
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -94,8 +96,11 @@ def outside_run(duration: float, extra: tuple[str, ...] = (), profile_s: float =
         raise SystemExit(f"the run failed ({runner.returncode}): {output[-2000:]}")
     heard.sort()
     lo, hi = heard[len(heard) // 10], heard[len(heard) - 1 - len(heard) // 10]
+    reported = re.search(r"real-time factor ([0-9.]+)", output)
     return {
         "steps_per_s": (hi[1] - lo[1]) / DT_NS / (hi[0] - lo[0]),
+        # the run's own figure (its progress listener's /clock, first to last): x real time
+        "runner_steps_per_s": float(reported.group(1)) * 1e9 / DT_NS if reported else float("nan"),
         "first_clock_s": heard[0][0] - start,
         "wall_s": wall,
         "profiles": profiles,
@@ -185,6 +190,7 @@ def main() -> None:
     variants = {"4 processes": (), "--compose": ("--compose",)}
     rates: dict[str, list[float]] = {"ping-pong": []} | {v: [] for v in variants}
     firsts: dict[str, list[float]] = {v: [] for v in variants}
+    reported: dict[str, list[float]] = {v: [] for v in variants}
     for _ in range(args.rounds):
         from ship_bringup.processes import DomainLock
 
@@ -194,6 +200,7 @@ def main() -> None:
             result = outside_run(args.duration, extra)
             rates[name].append(result["steps_per_s"])
             firsts[name].append(result["first_clock_s"])
+            reported[name].append(result["runner_steps_per_s"])
     run = f"ship-sim run {SCENARIO} --duration {args.duration:g} --no-analyze"
     print(f"{run}, from a shell, /clock counted outside")
     print(f"bare rclpy ping-pong, 2 processes: {_spread(rates['ping-pong'])} round trips/s")
@@ -201,10 +208,13 @@ def main() -> None:
         ratios = [s / p for s, p in zip(rates[name], rates["ping-pong"], strict=True)]
         print(
             f"{name}: {_spread(rates[name])} steps/s; x ping-pong of the same round {_spread(ratios, '.2f')};"
-            f" first /clock {_spread(firsts[name], '.2f')} s"
+            f" first /clock {_spread(firsts[name], '.2f')} s; the run's own progress figure"
+            f" {_spread(reported[name])} steps/s"
         )
     if args.profile:
-        result = outside_run(args.duration, profile_s=8.0)
+        # long enough that the nodes step for all of py-spy's 8 s (it writes nothing for a
+        # process that ends first)
+        result = outside_run(max(args.duration, 60.0), profile_s=8.0)
         rate = result["steps_per_s"]
         print(f"\nprofile (py-spy, 8 s of stepping, {rate:.0f} steps/s in that run): % of samples")
         print("| process | " + " | ".join(CATEGORIES) + " |")
