@@ -86,9 +86,13 @@ def outside_run(duration: float, extra: tuple[str, ...] = (), profile_s: float =
         spin_until(executor, lambda: runner.poll() is not None, 600.0)
         wall = time.monotonic() - start
         output = runner.communicate()[0].decode(errors="replace")
-        for name, _pid, (spy, out) in spies:
+        for name, pid, (spy, out) in spies:
             spy.wait(60)
             profiles[name] = categorise(out)
+            if not profiles[name]:
+                print(
+                    f"py-spy of {name}: {(Path(tmp) / f'spy_{pid}.log').read_text()[-500:]}", file=sys.stderr
+                )
     executor.shutdown(timeout_sec=1.0)
     node.destroy_node()
     context.try_shutdown()
@@ -126,7 +130,7 @@ def _spy(pid: int, seconds: float, folder: Path):
         "-p",
         str(pid),
         "-d",
-        str(seconds),
+        str(round(seconds)),
         "-r",
         "250",
         "-f",
@@ -135,7 +139,8 @@ def _spy(pid: int, seconds: float, folder: Path):
         str(out),
     ]
     cmd += ["--idle", "--native"]
-    return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL), out
+    log = open(folder / f"spy_{pid}.log", "w")  # noqa: SIM115 (py-spy's own messages, shown on failure)
+    return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT), out
 
 
 # Where a sample's time went, from its stack with native frames (py-spy --native --idle),
