@@ -328,7 +328,7 @@ def alias_bomb(levels: int = 9, width: int = 9) -> str:
     return "\n".join([*lines, f"    initial_pose: *l{levels - 1}", ""])
 
 
-REFUSED_WITHIN_S = 2.0  # the CLI refuses a missing file in 0.4-0.5 s here (load 5 on 2 cores)
+REFUSED_WITHIN_S = 5.0  # the CLI refuses a missing file in 0.4-0.5 s here, quiet; 2 s was missed at load 10
 
 
 @pytest.mark.parametrize(
