@@ -2,6 +2,8 @@
 
   ship-sim run SCENARIO [--duration S] [--out DIR] [--realtime] [--domain-id N] [--no-analyze]
                         [--compose [NODES]] [--node NODE=FILE.py | --node NODE=-m MODULE ...]
+                        [--remote ROLE ...] [--discovery localhost|subnet|peers:HOST[,HOST...]]
+  ship-sim node ROLE SCENARIO [--domain-id N] [--discovery ...] [--out DIR]   (one role, for a run elsewhere)
   ship-sim analyze BAG [--out DIR]
   ship-sim compare BAG [BAG ...] --out DIR [--labels A B ...]
   ship-sim recover BAG [--keep-original]
@@ -112,6 +114,25 @@ def _main(argv: list[str] | None) -> int:
         "component container does (each stays a node: same names, parameters and topics; the recorder "
         "is a process of its own); 'all' composes the recorder too, or name them: plant,controller",
     )
+    run_p.add_argument(
+        "--remote",
+        action="append",
+        default=[],
+        metavar="ROLE",
+        help="do not start ROLE (controller or disturbance) here: it runs on another machine "
+        "(ship-sim node ROLE SCENARIO --domain-id N there); the plant waits for it startup_timeout; "
+        "repeatable",
+    )
+    run_p.add_argument(
+        "--discovery",
+        metavar="localhost|subnet|peers:HOST[,HOST...]",
+        help="how far the run's nodes look for each other (ROS_AUTOMATIC_DISCOVERY_RANGE, ROS_STATIC_PEERS): "
+        "localhost (default: this machine), subnet (multicast on the local network), peers:HOST,... "
+        "(those hosts only, by unicast, no multicast); docs/running.md, 'Several machines'",
+    )
+    from .remote import add_parser as add_node_parser
+
+    add_node_parser(sub)
     analyze_p = sub.add_parser("analyze", help="figures and metrics.json of one bag")
     analyze_p.add_argument("bag", type=Path)
     analyze_p.add_argument("--out", type=Path, help="default: the bag's parent folder")
@@ -134,6 +155,10 @@ def _main(argv: list[str] | None) -> int:
         return 0
     if args.command == "run":
         return _run(args)
+    if args.command == "node":
+        from .remote import main as node_main
+
+        return node_main(args)
     if args.command in verbs:
         return verbs[args.command].main(args)
     if args.command == "recover":
@@ -243,10 +268,15 @@ def _why(exc: BaseException) -> str:
 
 
 def _run(args) -> int:
+    from .discovery import DiscoveryError, parse_discovery
     from .processes import MAX_DOMAIN, MAX_SAFE_DOMAIN
     from .runner import RunError, node_program, run
 
     try:
+        try:
+            discovery = parse_discovery(args.discovery) if args.discovery is not None else None
+        except DiscoveryError as exc:
+            raise RunError(str(exc)) from None
         scenario = load_scenario(args.scenario)
         programs: dict[str, list[str]] = {}
         for spec in args.node:
@@ -269,6 +299,13 @@ def _run(args) -> int:
             how = {"--domain-id": "from --domain-id", "ROS_DOMAIN_ID": "the shell's ROS_DOMAIN_ID"}
             why = how.get(source, "a free one: ROS_DOMAIN_ID is not set")
             print(f"ship-sim: {scenario.name} on ROS_DOMAIN_ID {held} ({why})", flush=True)
+            for role in args.remote:
+                named = f" --discovery {discovery.option}" if discovery is not None else ""
+                print(
+                    f"ship-sim: waiting for the remote {role}: on its host run: ship-sim node {role} "
+                    f"{scenario.path} --domain-id {held}{named}",
+                    flush=True,
+                )
             if live:
                 layout = Path(__file__).parent / "foxglove" / "ship_sil_layout.json"
                 print(
@@ -290,6 +327,8 @@ def _run(args) -> int:
             extra_overrides=live,
             domain_source=source or "--domain-id",
             announce=announce,
+            remote=tuple(args.remote),
+            discovery=discovery,
         )
     except (ScenarioError, RunError) as exc:  # found before any node started, nothing written
         print(f"ship-sim: {exc}", file=sys.stderr)

@@ -16,6 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .discovery import Discovery, applied, current, discovery_off
 from .processes import (
     CONTAINER_MODULE,
     MAX_DOMAIN,
@@ -86,6 +87,8 @@ def run(
     compose: bool | str | tuple[str, ...] = False,
     domain_source: str = "--domain-id",
     announce: Callable[[int], None] | None = None,
+    remote: tuple[str, ...] = (),
+    discovery: Discovery | None = None,
 ) -> RunResult:
     """Run until the plant exits, then stop the other nodes: SIGINT, SIGTERM after a timeout.
 
@@ -101,9 +104,17 @@ def run(
 
     domain_source: where domain_id came from, as the messages name it ("--domain-id", or
     "ROS_DOMAIN_ID" for the shell's); announce(domain) is called once the domain is held.
+
+    remote: roles not started here (`--remote controller`): run elsewhere by `ship-sim node`,
+    the plant waits for them as for a program of yours (startup_timeout), and the run's
+    failure then names them, the domain and the discovery.  discovery: the range and peers
+    of every participant of the run (ship_bringup.discovery), set in this process's
+    environment while the run lasts; None: the environment's (LOCALHOST unless set).
     """
     programs = dict(programs or {})
+    remote = tuple(remote)
     check_options(scenario, out_dir, duration, domain_id, wall_timeout, programs, domain_source)
+    check_remote(scenario, remote, programs)
     overrides: dict[str, dict[str, object]] = {name: {} for name in scenario.nodes}
     if duration is not None:
         overrides["plant"]["duration"] = float(duration)
@@ -137,11 +148,13 @@ def run(
     # the runner's own participant (progress, /clock) discovers as fast as the nodes
     if PROFILE_ENV not in os.environ and (profile := fastdds_profile()) is not None:
         os.environ[PROFILE_ENV] = profile
-    composed = _composed(scenario, programs, compose) if compose else []
+    not_here = {**programs, **dict.fromkeys(remote, [])}  # started by the user: not composed
+    composed = _composed(scenario, not_here, compose) if compose else []
     # packaged node processes: the container (if any) and every other node not a program of yours
-    packaged = bool(composed) + len(set(scenario.nodes) - set(composed) - set(programs))
+    packaged = bool(composed) + len(set(scenario.nodes) - set(composed) - set(not_here))
     with (
         _StopSignals() as stop,
+        applied(discovery),
         _domain_lock(domain_id, domain_source) as lock,
         _fork_server(lock.domain_id, packaged) as server,
     ):
@@ -152,7 +165,9 @@ def run(
         # raises ScenarioError before any node starts (the composed nodes: the container checks them)
         if composed:
             check_finite(scenario)
-        validate(scenario, overrides, lock.domain_id, skip=tuple(programs) + tuple(composed))
+        # on a network the check's in-process nodes must not join the run's domain: discovery off
+        with discovery_off() if discovery is not None else contextlib.nullcontext():
+            validate(scenario, overrides, lock.domain_id, skip=tuple(not_here) + tuple(composed))
         out_existed = out_dir.exists()
         create_out_dir(out_dir)
         # The /clock listener costs the runner 0.25 s (rclpy, a participant): built while the fork
@@ -167,7 +182,7 @@ def run(
             for name in sorted(scenario.nodes, key=START_ORDER.index):
                 if stop.received:
                     break
-                if name in composed:
+                if name in composed or name in remote:
                     continue
                 processes[name] = NodeProcess.start(
                     name,
@@ -211,6 +226,9 @@ def run(
                 n for p in processes.values() if p.name in ended_by_themselves for n in p.nodes
             }
         _judge(result, {n: p for p in processes.values() for n in p.nodes}, ended_by_themselves)
+        plant = next((p for p in processes.values() if "plant" in p.nodes), None)
+        if remote and plant is not None:
+            _explain_remote(result, scenario, remote, plant, discovery)
         _recover_unfinished_bag(result)
     result.wall_time = time.monotonic() - start
     return result
@@ -308,6 +326,61 @@ def _member_codes(process: NodeProcess) -> dict[str, int]:
             name, code = line.split()[2:4]
             codes[name] = int(code)
     return codes
+
+
+REMOTE_ROLES = ("controller", "disturbance")  # what --remote takes: the plant's clients
+# The plant's inputs by role, as the plant names them in its log (ship_plant.plant_node).
+_ROLE_TOPICS = {"controller": ("/control/", "/thrusters/"), "disturbance": ("/disturbance/",)}
+
+
+def check_remote(scenario: Scenario, remote: tuple[str, ...], programs: dict[str, list[str]]) -> None:
+    """RunError naming --remote: a role that is no client of this scenario's plant, or given twice."""
+    for role in remote:
+        if role not in REMOTE_ROLES:
+            raise RunError(
+                f"--remote {role}: runs elsewhere only as a client of the plant: --remote takes "
+                f"{', '.join(r for r in REMOTE_ROLES if r in scenario.nodes) or 'no node of this scenario'}"
+            )
+        if role not in scenario.nodes:
+            raise RunError(f"--remote {role}: scenario {scenario.path} has no node '{role}'")
+        if role in programs:
+            raise RunError(f"--remote {role}: '{role}' is also a program of yours (--node)")
+        if remote.count(role) > 1:
+            raise RunError(f"--remote {role}: given twice")
+
+
+def _explain_remote(
+    result: RunResult, scenario: Scenario, remote: tuple[str, ...], plant: NodeProcess, discovery
+) -> None:
+    """A plant that ended for want of a remote role: say which role, on what domain, with what discovery."""
+    code = result.exit_codes.get("plant")
+    if code not in (3, 7) or "plant" not in result.failures:
+        return
+    # the plant's own words: "no node publishes /ship/control/wrench and subscribes ..." (exit 3),
+    # "5 consecutive steps without an accepted wrench on /ship/control/wrench" (exit 7)
+    said = [
+        line
+        for line in (plant.last_lines(40, node="plant") + "\n" + result.failures["plant"]).splitlines()
+        if "no node publishes" in line or "consecutive steps without" in line
+    ]
+    missing = [r for r in remote if any(f in line for line in said for f in _ROLE_TOPICS[r])] or list(remote)
+    how = discovery.describe() if discovery is not None else f"discovery from the environment: {current()}"
+    roles = " and ".join(f"the remote {r}" for r in missing)
+    options = " ".join(f"--remote {r}" for r in missing)
+    if code == 3:
+        timeout = scenario.parameters.get("plant", {}).get("startup_timeout", 30.0)
+        result.failures["plant"] = (
+            f"{options}: {roles} did not appear on ROS_DOMAIN_ID {result.domain_id} within "
+            f"startup_timeout = {timeout:g} s ({how}); start it on its host with: ship-sim node "
+            f"{missing[0]} {scenario.path} --domain-id {result.domain_id}"
+            + (f" --discovery {discovery.option}" if discovery is not None else "")
+            + f" (the plant: {result.failures['plant']})"
+        )
+    else:
+        result.failures["plant"] += (
+            f"; that input comes from {roles} ({options}, ROS_DOMAIN_ID {result.domain_id}, {how}): "
+            "its host unreachable or its node gone"
+        )
 
 
 def _judge(result: RunResult, processes: dict[str, NodeProcess], ended_by_themselves: set[str]) -> None:
