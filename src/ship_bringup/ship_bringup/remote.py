@@ -175,6 +175,7 @@ def run_role(
             start = time.monotonic()
             seen_plant = None  # monotonic time the plant appeared
             ended_at = None  # its final /diagnostics
+            stepping = False
             while True:
                 watch.spin(0.05)
                 now = time.monotonic()
@@ -203,6 +204,10 @@ def run_role(
                         )
                         break
                     continue
+                if watch.last_clock is not None and not stepping:
+                    stepping = True
+                    if announce is not None:
+                        announce("the run is stepping (its first /clock)")
                 if watch.final is not None and ended_at is None:
                     ended_at = now
                     result.plant_result = watch.final
