@@ -41,6 +41,11 @@ from .design import MAX_ROWS, Sweep, SweepError, design, load_sweep, sample_over
 if TYPE_CHECKING:  # distributed is imported where it is used: `ship-sim` starts without it
     from distributed import Client
 
+
+class SchedulerLostError(RuntimeError):
+    """The Dask scheduler went away mid-sweep (killed, its host gone): the rows so far are written."""
+
+
 RESULTS = "results"
 CLAIM = ".sweep.lock"  # held (flock) by the one process writing DIR: a run or a resume
 PROBE_STEPS = 5  # plant steps of each probe sample that names the metric columns (check_pass_metric)
@@ -413,6 +418,7 @@ def _client(scheduler: str | None, workers: int):
     cluster): the tasks, workers and memory live, in a browser, where bokeh is installed."""
     if scheduler:
         client, cluster = connect(scheduler), None
+        _quiet_reconnects()
     else:
         from distributed import Client, LocalCluster
 
@@ -433,6 +439,29 @@ def _client(scheduler: str | None, workers: int):
     return client, cluster
 
 
+class _ConnectionTracebacks:
+    """A logging filter: the Dask client's tracebacks of failed connections to a scheduler that is
+    gone (it retries for distributed.comm.timeouts.connect); the sweep says it in one line instead."""
+
+    def filter(self, record) -> bool:
+        import distributed.comm.core
+
+        error = record.exc_info[1] if record.exc_info else None
+        while error is not None:  # the connection error is often the context of what is raised
+            if isinstance(error, (OSError, distributed.comm.core.CommClosedError)):
+                return False
+            error = error.__cause__ or error.__context__
+        return "Failed to reconnect to scheduler" not in record.getMessage()
+
+
+def _quiet_reconnects() -> None:
+    import logging
+
+    client_log = logging.getLogger("distributed.client")
+    if not any(isinstance(f, _ConnectionTracebacks) for f in client_log.filters):
+        client_log.addFilter(_ConnectionTracebacks())
+
+
 def _run_tasks(client, parent, tasks, out, done, chunk, workers, batch, flush_s, meter) -> None:
     """Submit the tasks in chunks, write their rows as they come: at least every flush_s, one row
     per sample (a chunk Dask ran twice, after a lost worker, gives its rows once)."""
@@ -441,22 +470,41 @@ def _run_tasks(client, parent, tasks, out, done, chunk, workers, batch, flush_s,
     if chunk is None:
         chunk = auto_chunk(len(tasks), sum(client.nthreads().values()) or workers)
     chunks = [tasks[i : i + chunk] for i in range(0, len(tasks), chunk)]
+    import logging
+
+    from distributed.client import FutureCancelledError
+    from distributed.comm.core import CommClosedError
+
     futures = [client.submit(run_tasks, c, parent, batch, pure=False) for c in chunks]
     written = set(done)
     buffer: list[dict] = []
     last_flush = time.monotonic()
-    for future in as_completed(futures):
-        rows = future.result()
-        future.release()
-        rows = [r for r in rows if r["index"] not in written]
-        written |= {r["index"] for r in rows}
-        buffer += rows
-        if meter is not None:
-            meter.update(len(rows), sum(bool(r["diverged"]) for r in rows))
-        if time.monotonic() - last_flush >= flush_s:
-            if buffer:
-                write_part(out, buffer)
-            buffer, last_flush = [], time.monotonic()
+    try:
+        for future in as_completed(futures):
+            rows = future.result()
+            future.release()
+            rows = [r for r in rows if r["index"] not in written]
+            written |= {r["index"] for r in rows}
+            buffer += rows
+            if meter is not None:
+                meter.update(len(rows), sum(bool(r["diverged"]) for r in rows))
+            if time.monotonic() - last_flush >= flush_s:
+                if buffer:
+                    write_part(out, buffer)
+                buffer, last_flush = [], time.monotonic()
+    except (FutureCancelledError, CommClosedError) as exc:
+        # a lost scheduler cancels every future ("scheduler-connection-lost"), or breaks the gather
+        # of one's result; a lost worker does neither (Dask runs its tasks elsewhere)
+        if buffer:
+            write_part(out, buffer)  # nothing gathered is lost
+        # the client's own reconnect and close log tracebacks (OSError, CancelledError) until it
+        # gives up: the one line below says what happened and what to do
+        logging.getLogger("distributed.client").setLevel(logging.CRITICAL)
+        raise SchedulerLostError(
+            f"lost the Dask scheduler with {len(written)} of {len(done) + len(tasks)} samples done"
+            f" ({type(exc).__name__}); the rows so far are in {out / RESULTS}: start a "
+            f"scheduler and workers again, then: ship-sim sweep {out} --resume --scheduler ADDRESS"
+        ) from None
     if buffer:
         write_part(out, buffer)
 
@@ -618,6 +666,9 @@ def main(args) -> int:
     except SweepError as exc:
         print(f"ship-sim sweep: {exc}", file=sys.stderr)
         return 2
+    except SchedulerLostError as exc:
+        print(f"ship-sim sweep: --scheduler {args.scheduler}: {exc}", file=sys.stderr)
+        return 1
     fraction = summary["pass_fraction"]
     print(
         f"ship-sim sweep: {summary['rows']}/{summary['samples']} samples in {out}: {summary['ok']} ok, "
