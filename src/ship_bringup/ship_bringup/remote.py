@@ -21,9 +21,15 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .discovery import Discovery
+    from .scenario import Scenario
 
 NAMESPACE = "/ship"
 STARTUP_TIMEOUT_S = 300.0  # for the run to start elsewhere: someone walks to the other computer
@@ -40,6 +46,7 @@ class RoleResult:
 
 
 def add_parser(sub) -> None:
+    """The `node` subcommand of ship-sim."""
     p = sub.add_parser(
         "node",
         help="run one role of a scenario (controller, disturbance) here, for a run on another machine",
@@ -67,6 +74,7 @@ def add_parser(sub) -> None:
 
 
 def main(args) -> int:
+    """ship-sim node: the node's exit code; 2 a bad option or scenario (nothing started)."""
     from .discovery import DiscoveryError, parse_discovery
     from .runner import RunError
     from .scenario import ScenarioError, load_scenario
@@ -110,7 +118,8 @@ def main(args) -> int:
     return result.exit_code
 
 
-def check_role(scenario, role: str) -> None:
+def check_role(scenario: Scenario, role: str) -> None:
+    """RunError naming the role when it is no client of the plant or not in the scenario."""
     from .runner import REMOTE_ROLES, RunError
 
     if role not in REMOTE_ROLES:
@@ -126,14 +135,14 @@ def check_role(scenario, role: str) -> None:
 
 
 def run_role(
-    scenario,
+    scenario: Scenario,
     role: str,
     domain_id: int,
     out_dir: Path,
-    discovery=None,
+    discovery: Discovery | None = None,
     startup_timeout: float = STARTUP_TIMEOUT_S,
     wall_timeout: float = 3600.0,
-    announce=None,
+    announce: Callable[[str], None] | None = None,
 ) -> RoleResult:
     """Start role's node on domain_id and keep it until the run's plant is done; RunError/ScenarioError
     (nothing started, out_dir not created) for a bad option or section."""
@@ -169,9 +178,10 @@ def run_role(
         where = f"ROS_DOMAIN_ID {domain_id}" + (f", {discovery.describe()}" if discovery else "")
         if announce is not None:
             announce(f"{role} started ({where}); waiting for the run's plant")
-        watch = _RunWatch(domain_id)
         result = RoleResult(exit_code=1, message=None, log_path=process.log_path)
+        watch = None
         try:
+            watch = _RunWatch(domain_id)
             start = time.monotonic()
             seen_plant = None  # monotonic time the plant appeared
             ended_at = None  # its final /diagnostics
@@ -226,7 +236,8 @@ def run_role(
                     )
                     break
         finally:
-            watch.close()
+            if watch is not None:
+                watch.close()
             code = process.poll()
             if code is None:
                 code = process.stop(10.0, 5.0)
