@@ -13,11 +13,11 @@ from pathlib import Path
 
 import netns
 import pytest
-from test_remote_role import SHIP_SIM, one_host_bag, read_until, short_scenario, simulation
+from test_remote_role import SHIP_SIM, one_host_bag, read_until, scenario_file, short_scenario, simulation
 
 from ship_analysis.analysis import read_bag
 
-__all__ = ["one_host_bag"]  # the module fixture, shared with test_remote_role
+__all__ = ["one_host_bag", "scenario_file"]  # the module fixtures, shared with test_remote_role
 
 
 @pytest.fixture
@@ -63,9 +63,10 @@ def real_time_factor(stdout: str) -> float:
     return float(re.search(r"real-time factor ([\d.]+)", stdout).group(1))
 
 
-def three_host_run(network, tmp_path, discovery_a: str, discovery_bc: str) -> tuple[str, Path]:
+def three_host_run(
+    network, scenario: Path, tmp_path, discovery_a: str, discovery_bc: str
+) -> tuple[str, Path]:
     """plant + recorder on A, controller on B, disturbance on C; A's stdout and the bag."""
-    scenario = short_scenario(tmp_path)
     a, b, c = network["A"], network["B"], network["C"]
     runner, domain = start_run(
         a,
@@ -84,17 +85,23 @@ def three_host_run(network, tmp_path, discovery_a: str, discovery_bc: str) -> tu
     return out, tmp_path / "run" / "bag"
 
 
-def test_three_hosts_on_multicast_discovery_give_the_one_host_bag(network, tmp_path, one_host_bag):
-    out, bag = three_host_run(network, tmp_path, "subnet", "subnet")
+def test_three_hosts_on_multicast_discovery_give_the_one_host_bag(
+    network, tmp_path, scenario_file, one_host_bag
+):
+    out, bag = three_host_run(network, scenario_file, tmp_path, "subnet", "subnet")
     assert simulation(bag) == simulation(one_host_bag)
     print(f"three hosts, subnet: real-time factor {real_time_factor(out)}")
 
 
-def test_three_hosts_on_static_peers_without_multicast_give_the_one_host_bag(network, tmp_path, one_host_bag):
+def test_three_hosts_on_static_peers_without_multicast_give_the_one_host_bag(
+    network, tmp_path, scenario_file, one_host_bag
+):
     for host in network.hosts.values():
         host.multicast_off()  # no host can join a multicast group: SPDP multicast reaches none
     a, b, c = network["A"], network["B"], network["C"]
-    out, bag = three_host_run(network, tmp_path, f"peers:{b.address},{c.address}", f"peers:{a.address}")
+    out, bag = three_host_run(
+        network, scenario_file, tmp_path, f"peers:{b.address},{c.address}", f"peers:{a.address}"
+    )
     assert simulation(bag) == simulation(one_host_bag)
     print(f"three hosts, peers: real-time factor {real_time_factor(out)}")
 

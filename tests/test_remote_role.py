@@ -67,15 +67,21 @@ def simulation(bag: Path) -> list:
 
 
 @pytest.fixture(scope="module")
-def one_host_bag(tmp_path_factory) -> Path:
+def scenario_file(tmp_path_factory) -> Path:
+    """The short scenario, one file for the module: its scenario checks are cached after the first."""
+    return short_scenario(tmp_path_factory.mktemp("scenario"))
+
+
+@pytest.fixture(scope="module")
+def one_host_bag(scenario_file, tmp_path_factory) -> Path:
     folder = tmp_path_factory.mktemp("one_host")
-    result = run(load_scenario(str(short_scenario(folder))), folder / "run")
+    result = run(load_scenario(str(scenario_file)), folder / "run")
     assert result.ok, result.failures
     return folder / "run" / "bag"
 
 
-def test_a_remote_controller_in_its_own_process_gives_the_one_host_bag(tmp_path, one_host_bag):
-    scenario = short_scenario(tmp_path)
+def test_a_remote_controller_in_its_own_process_gives_the_one_host_bag(tmp_path, scenario_file, one_host_bag):
+    scenario = scenario_file
     runner, domain = start_run(
         [
             str(scenario),
