@@ -127,6 +127,8 @@ def test_workers_on_two_hosts_give_the_local_rows_even_when_one_is_killed(
     assert done_before < 16, "the sweep ended before B's worker was killed: the test proved nothing"
     assert "16/16 samples" in stdout, stdout
     assert same_rows(read_rows(out), local_rows)
+    scheduler_log = (tmp_path / "cluster-scheduler.log").read_text()
+    assert f"Remove worker addr: tcp://{network['B'].address}:" in scheduler_log  # it saw B go
     processes["scheduler"].send_signal(signal.SIGTERM)
     processes["C"].send_signal(signal.SIGTERM)
 
