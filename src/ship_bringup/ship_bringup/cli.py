@@ -270,7 +270,7 @@ def _why(exc: BaseException) -> str:
 def _run(args) -> int:
     from .discovery import DiscoveryError, parse_discovery
     from .processes import MAX_DOMAIN, MAX_SAFE_DOMAIN
-    from .runner import RunError, node_program, run
+    from .runner import RunError, node_program, run, scenario_argument
 
     try:
         try:
@@ -303,7 +303,7 @@ def _run(args) -> int:
                 named = f" --discovery {discovery.option}" if discovery is not None else ""
                 print(
                     f"ship-sim: waiting for the remote {role}: on its host run: ship-sim node {role} "
-                    f"{scenario.path} --domain-id {held}{named}",
+                    f"{scenario_argument(scenario)} --domain-id {held}{named}",
                     flush=True,
                 )
             if live:

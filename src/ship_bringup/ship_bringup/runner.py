@@ -349,6 +349,19 @@ def check_remote(scenario: Scenario, remote: tuple[str, ...], programs: dict[str
             raise RunError(f"--remote {role}: given twice")
 
 
+def scenario_argument(scenario: Scenario) -> str:
+    """How another machine names the scenario: a packaged one by its name (its path is this
+    machine's install), any other by its path (the same file must be there)."""
+    from .scenario import packaged_scenarios
+
+    packaged = packaged_scenarios().get(scenario.name)
+    return (
+        scenario.name
+        if packaged is not None and packaged.resolve() == scenario.path.resolve()
+        else str(scenario.path)
+    )
+
+
 def _explain_remote(
     result: RunResult, scenario: Scenario, remote: tuple[str, ...], plant: NodeProcess, discovery
 ) -> None:
@@ -372,7 +385,7 @@ def _explain_remote(
         result.failures["plant"] = (
             f"{options}: {roles} did not appear on ROS_DOMAIN_ID {result.domain_id} within "
             f"startup_timeout = {timeout:g} s ({how}); start it on its host with: ship-sim node "
-            f"{missing[0]} {scenario.path} --domain-id {result.domain_id}"
+            f"{missing[0]} {scenario_argument(scenario)} --domain-id {result.domain_id}"
             + (f" --discovery {discovery.option}" if discovery is not None else "")
             + f" (the plant: {result.failures['plant']})"
         )
