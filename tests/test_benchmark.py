@@ -245,17 +245,18 @@ def test_one_scoring_in_process_and_from_the_bag(tmp_path):
 
 
 def test_a_batch_of_baselines_and_udwadia_kalaba_gives_each_run_alone(tmp_path):
-    """The engine's batch (mixed laws, each ship its own step) gives each run's single loop bit for bit."""
+    """The engine's batch (mixed laws: each baseline law's ships stacked into one law of N, the
+    Udwadia-Kalaba ships their own) gives each run's single loop bit for bit."""
     from ship_sweep.engine import run_batch, run_sample
 
     file = tmp_path / "b.yaml"
     file.write_text(
-        "duration: 2.0\nseeds: 2\ncontrollers: [udwadia_kalaba, backstepping, dp_pid]\n"
+        "duration: 2.0\nseeds: 2\ncontrollers: [udwadia_kalaba, los_pid, los_ismc, backstepping, dp_pid]\n"
         "tasks:\n  circle: {scenario: circle_nominal}\n  station: {scenario: station_keeping}\n"
         "conditions:\n" + UNCERTAIN
     )
     tasks = [t for chunk in benchmark.plan(benchmark.load_benchmark(file)) for t in chunk]
-    assert {t["labels"]["controller"] for t in tasks} == {"udwadia_kalaba", "backstepping", "dp_pid"}
+    assert {t["labels"]["controller"] for t in tasks} == set(benchmark.CONTROLLERS)
     batch = run_batch(tasks)
     for task, row in zip(tasks, batch, strict=True):
         alone = run_sample(task)

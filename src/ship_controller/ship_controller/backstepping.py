@@ -32,7 +32,7 @@ integral action of T_i = 10 / omega_n, as the PID's).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -55,13 +55,20 @@ def error_poles(alpha: float, beta: float) -> tuple[float, float, float]:
     return beta / 2.0 - root, beta / 2.0 + root, w
 
 
-def rotation(psi: float) -> Array:
-    c, s = math.cos(psi), math.sin(psi)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+def rotate_back(psi: Array, a: Array) -> Array:
+    """R(psi)^T a of N ships: psi (N,), a (N, 3) [x, y, psi] rows in NED -> the body's."""
+    c, s = np.cos(psi), np.sin(psi)
+    return np.stack([c * a[:, 0] + s * a[:, 1], -s * a[:, 0] + c * a[:, 1], a[:, 2]], axis=1)
 
 
-def skew_yaw(r: float) -> Array:
-    return np.array([[0.0, -r, 0.0], [r, 0.0, 0.0], [0.0, 0.0, 0.0]])
+def skew_yaw(r: Array, a: Array) -> Array:
+    """S(r) a of N ships, S(r) = [[0, -r, 0], [r, 0, 0], [0, 0, 0]]: r (N,), a (N, 3)."""
+    return np.stack([-r * a[:, 1], r * a[:, 0], np.zeros_like(r)], axis=1)
+
+
+def times(M: Array, a: Array) -> Array:
+    """M a of N ships: M (3, 3) (one for all) or (N, 3, 3), a (N, 3); summed in one order."""
+    return M[..., :, 0] * a[:, 0:1] + M[..., :, 1] * a[:, 1:2] + M[..., :, 2] * a[:, 2:3]
 
 
 @dataclass(frozen=True)
@@ -103,54 +110,56 @@ class BacksteppingGains:
         )
 
 
-@dataclass
 class AdaptiveBackstepping:
-    """stand-in for the paper's ref. [37]: step(x13, t) -> tau (6,) = [X, Y, 0, K, 0, N]."""
+    """stand-in for the paper's ref. [37] for N ships: step_batch(X (N, 13), t) -> tau (N, 6) =
+    [X, Y, 0, K, 0, N]; step(x13, t) is a batch of one."""
 
-    gains: BacksteppingGains
-    path: PathSpec
-    theta_hat: Array = field(default_factory=lambda: np.zeros(3))  # the bias estimate, N, N, N m
-    label: str = LABEL
+    label = LABEL
 
-    def __post_init__(self) -> None:
-        self.curve = Curve(self.path.curve, self.path.direction)
+    def __init__(self, gains: BacksteppingGains, path: PathSpec, ships: int = 1) -> None:
+        self.gains, self.path, self.ships = gains, path, ships
+        self.theta_hat = np.zeros((ships, 3))  # the bias estimate, N, N, N m
+        self.curve = Curve(path.curve, path.direction)
         self._last_t: float | None = None
         self.last_point = None
 
-    def step(self, x13: Array, t: float) -> Array:
+    def step_batch(self, X: Array, t: float) -> Array:
         g = self.gains
         h = 0.0 if self._last_t is None else t - self._last_t
         self._last_t = t
-        (phi, _theta, psi), nu6 = euler_and_nu(x13)
-        nu = nu6[[0, 1, 5]]
-        point = self.curve.nearest(x13[0], x13[1])
+        angles, nu6 = euler_and_nu(X)
+        psi = angles[:, 2]
+        nu = nu6[:, [0, 1, 5]]
+        point = self.curve.nearest(X[:, 0], X[:, 1])
         self.last_point = point
-        pi_h, kappa, dkappa = float(point.angle[0]), float(point.curvature[0]), float(point.curvature_rate[0])
-        c, s, U = math.cos(pi_h), math.sin(pi_h), g.speed
-        eta_d_dot = U * np.array([c, s, kappa])
-        eta_d_ddot = U * U * np.array([-kappa * s, kappa * c, dkappa])
-        Rt = rotation(psi).T
-        S = skew_yaw(nu[2])
-        error = np.array([x13[0] - point.x[0], x13[1] - point.y[0], float(ssa(psi - pi_h))])
-        z1 = Rt @ error
-        alpha = Rt @ eta_d_dot - g.k1 * z1
+        pi_h, kappa, dkappa = point.angle, point.curvature, point.curvature_rate
+        c, s, U = np.cos(pi_h), np.sin(pi_h), np.asarray(g.speed, dtype=float)
+        UU = U * U
+        eta_d_dot = np.stack([U * c, U * s, U * kappa], axis=1)
+        eta_d_ddot = np.stack([UU * (-kappa * s), UU * (kappa * c), UU * dkappa], axis=1)
+        error = np.stack([X[:, 0] - point.x, X[:, 1] - point.y, ssa(psi - pi_h)], axis=1)
+        z1 = rotate_back(psi, error)
+        body_d_dot = rotate_back(psi, eta_d_dot)
+        alpha = body_d_dot - g.k1 * z1
         z2 = nu - alpha
-        z1_dot = -S @ z1 + z2 - g.k1 * z1
-        alpha_dot = -g.k1 * z1_dot - S @ (Rt @ eta_d_dot) + Rt @ eta_d_ddot
-        M = g.mass
-        coriolis = np.array(
-            [
-                [0.0, 0.0, -M[1, 1] * nu[1]],
-                [0.0, 0.0, M[0, 0] * nu[0]],
-                [M[1, 1] * nu[1], -M[0, 0] * nu[0], 0.0],
-            ]
+        z1_dot = -skew_yaw(nu[:, 2], z1) + z2 - g.k1 * z1
+        alpha_dot = -g.k1 * z1_dot - skew_yaw(nu[:, 2], body_d_dot) + rotate_back(psi, eta_d_ddot)
+        M = np.asarray(g.mass, dtype=float)
+        m11, m22 = M[..., 0, 0], M[..., 1, 1]
+        u, v = nu[:, 0], nu[:, 1]
+        coriolis = np.stack(
+            [-m22 * v * alpha[:, 2], m11 * u * alpha[:, 2], m22 * v * alpha[:, 0] - m11 * u * alpha[:, 1]],
+            axis=1,
         )
         damping = g.linear + g.quadratic * np.abs(nu)
         tau3 = (
-            M @ alpha_dot + coriolis @ alpha + damping * alpha - g.k2 * g.k1 * z1 - g.k2 * z2 - self.theta_hat
+            times(M, alpha_dot) + coriolis + damping * alpha - g.k2 * g.k1 * z1 - g.k2 * z2 - self.theta_hat
         )
         self.theta_hat = self.theta_hat + h * g.gamma * z2
-        tau = np.zeros(6)
-        tau[[0, 1, 5]] = tau3
-        tau[3] = g.roll.moment(phi, nu6[3])
+        tau = np.zeros((len(X), 6))
+        tau[:, [0, 1, 5]] = tau3
+        tau[:, 3] = g.roll.moment(angles[:, 0], nu6[:, 3])
         return tau
+
+    def step(self, x13: Array, t: float) -> Array:
+        return self.step_batch(np.asarray(x13, dtype=float)[None], t)[0]

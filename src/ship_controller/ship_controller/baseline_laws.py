@@ -3,6 +3,11 @@
 BASELINE_LAWS names them; build_law(name, vessel, path, ...) derives the gains by each law's
 `from_vessel` rule and returns a BaselineLaw: step(x13, t) -> tau (6,), the gains, a label,
 and figures() = [cross_track, beta_hat] of the last step (NaN where the law has none).
+
+Every law is batch-first: step_batch(X (N, 13), t) -> tau (N, 6) is the formula, and step is a
+batch of one (the node's).  stack_laws(laws) makes one law of N ships from N unstepped laws of
+the same kind and curve (their gains stacked, pid_autopilot.stack): ship i of it computes what
+laws[i] computes, bit for bit (tested), which is how the sweep engine batches them.
 """
 
 from __future__ import annotations
@@ -18,7 +23,7 @@ from .backstepping import LABEL as BACKSTEPPING_LABEL
 from .backstepping import AdaptiveBackstepping, BacksteppingGains
 from .dp_pid import DPPID, DPPIDGains
 from .path import PathSpec
-from .pid_autopilot import GUIDANCE_SEPARATION, LosPidAutopilot, LosPidGains
+from .pid_autopilot import GUIDANCE_SEPARATION, LosPidAutopilot, LosPidGains, stack
 from .sliding_mode import MAX_TURN_RATE, LosIsmcAutopilot, LosIsmcGains
 
 BASELINE_LAWS = ("los_pid", "los_ismc", "backstepping", "dp_pid")
@@ -33,8 +38,10 @@ LABELS = {
 @dataclass
 class BaselineLaw:
     name: str
-    law: object  # one of the laws: step(x13, t) -> tau (6,)
+    law: object  # one of the laws: step_batch(X (N, 13), t) -> tau (N, 6), step(x13, t) -> tau (6,)
     gains: object
+    path: PathSpec | None = None
+    ships: int = 1
 
     @property
     def label(self) -> str:
@@ -42,6 +49,14 @@ class BaselineLaw:
 
     def step(self, x13: Array, t: float) -> Array:
         return self.law.step(x13, t)
+
+    def step_batch(self, X: Array, t: float) -> Array:
+        return self.law.step_batch(X, t)
+
+    @property
+    def batch_key(self) -> tuple:
+        """Laws with the same key can be stacked: the same law on the same curve."""
+        return (self.name,) + ((self.path.curve, self.path.direction) if self.path is not None else ())
 
     def figures(self) -> list[float]:
         """[cross_track, beta_hat] of the last step."""
@@ -72,14 +87,37 @@ def build_law(
         if setpoint.shape != (3,):
             raise ValueError(f"baseline.dp.setpoint: [x, y, psi], got {setpoint.tolist()}")
         gains = DPPIDGains.from_vessel(vessel, setpoint, dp_alpha, dp_beta, roll_alpha, roll_beta)
-        return BaselineLaw(name, DPPID(gains), gains)
+        return _law(name, gains, None)
     if path is None:
         raise ValueError(f"baseline.law {name} follows a path: set path.curve")
     if name == "los_pid":
         gains = LosPidGains.from_vessel(vessel, path, roll_alpha, roll_beta, separation)
-        return BaselineLaw(name, LosPidAutopilot(gains, path), gains)
-    if name == "los_ismc":
+    elif name == "los_ismc":
         gains = LosIsmcGains.from_vessel(vessel, path, roll_alpha, roll_beta, separation, max_turn_rate)
-        return BaselineLaw(name, LosIsmcAutopilot(gains, path), gains)
-    gains = BacksteppingGains.from_vessel(vessel, path, roll_alpha, roll_beta)
-    return BaselineLaw(name, AdaptiveBackstepping(gains, path), gains)
+    else:
+        gains = BacksteppingGains.from_vessel(vessel, path, roll_alpha, roll_beta)
+    return _law(name, gains, path)
+
+
+_CLASSES = {
+    "los_pid": LosPidAutopilot,
+    "los_ismc": LosIsmcAutopilot,
+    "backstepping": AdaptiveBackstepping,
+    "dp_pid": DPPID,
+}
+
+
+def _law(name: str, gains, path: PathSpec | None, ships: int = 1) -> BaselineLaw:
+    cls = _CLASSES[name]
+    law = cls(gains, ships) if path is None else cls(gains, path, ships)
+    return BaselineLaw(name, law, gains, path, ships)
+
+
+def stack_laws(laws: list[BaselineLaw]) -> BaselineLaw:
+    """One law of N ships from N unstepped laws with the same batch_key (ValueError otherwise)."""
+    first = laws[0]
+    if any(law.batch_key != first.batch_key for law in laws):
+        raise ValueError(f"stack_laws: different laws or curves: {sorted({law.batch_key for law in laws})}")
+    if any(law.ships != 1 or getattr(law.law, "_last_t", None) is not None for law in laws):
+        raise ValueError("stack_laws: laws of one ship that have not stepped yet")
+    return _law(first.name, stack([law.gains for law in laws]), first.path, len(laws))

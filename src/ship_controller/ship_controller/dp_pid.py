@@ -18,16 +18,16 @@ catamaran.yaml): M_ii s^2 + (D_ii + K_d) s + K_p = 0 at omega_n, zeta of a Baumg
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from ship_plant.kinematics import Array
 from ship_plant.vessel import VesselParameters
 
-from .backstepping import rotation
+from .backstepping import rotate_back
 from .guidance import ssa
-from .pid_autopilot import INTEGRAL_RATIO, HullTerms, RollPDGains, bandwidth, euler_and_nu
+from .pid_autopilot import INTEGRAL_RATIO, HullTerms, RollPDGains, bandwidth, column, euler_and_nu
 
 FILTER_RATIO = 5.0  # T_f = FILTER_RATIO / omega_n
 
@@ -66,33 +66,37 @@ class DPPIDGains:
         )
 
 
-@dataclass
 class DPPID:
-    """step(x13, t) -> tau (6,) = [X, Y, 0, K, 0, N] in the body frame (FRD)."""
+    """N ships: step_batch(X (N, 13), t) -> tau (N, 6) = [X, Y, 0, K, 0, N] in the body frame (FRD);
+    step(x13, t) is a batch of one."""
 
-    gains: DPPIDGains
-    integral: Array = field(default_factory=lambda: np.zeros(3))
-    eta_d: Array | None = None  # the low-passed set point
-
-    def __post_init__(self) -> None:
+    def __init__(self, gains: DPPIDGains, ships: int = 1) -> None:
+        self.gains, self.ships = gains, ships
+        self.integral = np.zeros((ships, 3))
+        self.eta_d: Array | None = None  # the low-passed set point (N, 3)
         self._last_t: float | None = None
 
-    def step(self, x13: Array, t: float) -> Array:
+    def step_batch(self, X: Array, t: float) -> Array:
         g = self.gains
         h = 0.0 if self._last_t is None else t - self._last_t
         self._last_t = t
-        (phi, _theta, psi), nu6 = euler_and_nu(x13)
-        eta = np.array([x13[0], x13[1], psi])
+        angles, nu6 = euler_and_nu(X)
+        psi = angles[:, 2]
+        eta = np.stack([X[:, 0], X[:, 1], psi], axis=1)
         if self.eta_d is None:
             self.eta_d = eta.copy()
-        e = eta - self.eta_d
-        e[2] = float(ssa(e[2]))
-        tau3 = -rotation(psi).T @ (g.kp * e + g.ki * self.integral) - g.kd * nu6[[0, 1, 5]]
+        eta_d = np.broadcast_to(self.eta_d, eta.shape)
+        e = eta - eta_d
+        e[:, 2] = ssa(e[:, 2])
+        tau3 = -rotate_back(psi, g.kp * e + g.ki * self.integral) - g.kd * nu6[:, [0, 1, 5]]
         self.integral = self.integral + h * e
-        step = g.setpoint - self.eta_d
-        step[2] = float(ssa(step[2]))
-        self.eta_d = self.eta_d + h * step / g.filter_time
-        tau = np.zeros(6)
-        tau[[0, 1, 5]] = tau3
-        tau[3] = g.roll.moment(phi, nu6[3])
+        step = g.setpoint - eta_d
+        step[:, 2] = ssa(step[:, 2])
+        self.eta_d = eta_d + h * step / column(g.filter_time)
+        tau = np.zeros((len(X), 6))
+        tau[:, [0, 1, 5]] = tau3
+        tau[:, 3] = g.roll.moment(angles[:, 0], nu6[:, 3])
         return tau
+
+    def step(self, x13: Array, t: float) -> Array:
+        return self.step_batch(np.asarray(x13, dtype=float)[None], t)[0]

@@ -120,13 +120,13 @@ class AdaptiveLOS:
     The crab-angle estimate beta_hat (N,) is integrated by forward Euler with the step h the
     caller gives (the controller's sample time)."""
 
-    lookahead: float  # Delta, m
+    lookahead: float  # Delta, m (a number, or (N,): each ship its own)
     adaptation: float  # gamma, 1/(m s)
     ships: int = 1
     beta_hat: Array = field(init=False)
 
     def __post_init__(self) -> None:
-        if not self.lookahead > 0 or not self.adaptation >= 0:
+        if not np.all(np.asarray(self.lookahead) > 0) or not np.all(np.asarray(self.adaptation) >= 0):
             raise ValueError(
                 f"ALOS: lookahead > 0 and adaptation >= 0, got {self.lookahead}, {self.adaptation}"
             )

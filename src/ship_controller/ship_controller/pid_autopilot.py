@@ -33,6 +33,7 @@ The gains of the catamaran at the default path group are in docs/controller.md.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -94,13 +95,43 @@ class HullTerms:
         return self.m66 / self.d66
 
 
-def euler_and_nu(x13: Array) -> tuple[Array, Array]:
-    """[phi, theta, psi] and nu (6,) of a 13-state [position, quaternion wxyz, nu]."""
-    x13 = np.asarray(x13, dtype=float)
-    return quaternion_to_euler(x13[3:7]), x13[7:13]
+def euler_and_nu(X: Array) -> tuple[Array, Array]:
+    """[phi, theta, psi] (N, 3) and nu (N, 6) of N 13-states [position, quaternion wxyz, nu] (N, 13)."""
+    X = np.asarray(X, dtype=float)
+    return quaternion_to_euler(X[:, 3:7]), X[:, 7:13]
 
 
-# ---- the loops shared by the path baselines ---------------------------------------------------
+def ned_velocity(X: Array) -> tuple[Array, Array]:
+    """x_dot, y_dot (N,) in NED of N 13-states: the first two rows of R(q) [u, v, w]."""
+    R = quaternion_to_rotation(np.asarray(X, dtype=float)[:, 3:7])
+    u, v, w = X[:, 7], X[:, 8], X[:, 9]
+    return (
+        R[:, 0, 0] * u + R[:, 0, 1] * v + R[:, 0, 2] * w,
+        R[:, 1, 0] * u + R[:, 1, 1] * v + R[:, 1, 2] * w,
+    )
+
+
+def stack(values: list):
+    """N gains (dataclasses of numbers and arrays) as one: a field equal for all is kept, else stacked
+    along a leading ship axis ((N,) for a number, (N, 3) for a (3,) array).  The laws broadcast every
+    gain against their (N,) states, so ship i of the stack computes what its own law computes."""
+    first = values[0]
+    if dataclasses.is_dataclass(first):
+        return type(first)(
+            **{f.name: stack([getattr(v, f.name) for v in values]) for f in dataclasses.fields(first)}
+        )
+    arrays = [np.asarray(v, dtype=float) for v in values]
+    if all(a.shape == arrays[0].shape and np.array_equal(a, arrays[0]) for a in arrays):
+        return first
+    return np.stack(arrays)
+
+
+def column(a) -> Array:
+    """A gain of N ships (N,) (or one, a number) as (N, 1) (or (1,)), against (N, 3) rows."""
+    return np.asarray(a, dtype=float)[..., None]
+
+
+# ---- the loops shared by the path baselines: N ships, each state (N,) --------------------------
 
 
 @dataclass(frozen=True)
@@ -114,7 +145,7 @@ class RollPDGains:
         w, z = bandwidth(alpha, beta)
         return cls(hull.m44 * w * w - hull.g44, 2.0 * z * w * hull.m44 - hull.d44)
 
-    def moment(self, phi: float, p: float) -> float:
+    def moment(self, phi, p):
         return -self.kp * phi - self.kd * p
 
 
@@ -137,13 +168,17 @@ class SurgePIGains:
 @dataclass
 class SurgePI:
     gains: SurgePIGains
-    integral: float = 0.0  # z_u = int (u - U) dt, m
+    ships: int = 1
+    integral: Array = field(init=False)  # z_u = int (u - U) dt, m, (N,)
 
-    def force(self, u: float, h: float) -> float:
+    def __post_init__(self) -> None:
+        self.integral = np.zeros(self.ships)
+
+    def force(self, u, h: float):
         g = self.gains
         e = u - g.speed
         force = g.feed_forward - g.kp * e - g.ki * self.integral
-        self.integral += h * e
+        self.integral = self.integral + h * e
         return force
 
 
@@ -166,13 +201,17 @@ class HeadingPIDGains:
 @dataclass
 class HeadingPID:
     gains: HeadingPIDGains
-    integral: float = 0.0  # z_psi = int ssa(psi - psi_d) dt
+    ships: int = 1
+    integral: Array = field(init=False)  # z_psi = int ssa(psi - psi_d) dt, (N,)
 
-    def moment(self, psi: float, r: float, psi_d: float, r_d: float, a_d: float, h: float) -> float:
+    def __post_init__(self) -> None:
+        self.integral = np.zeros(self.ships)
+
+    def moment(self, psi, r, psi_d, r_d, a_d, h: float):
         g = self.gains
-        e = float(ssa(psi - psi_d))
+        e = ssa(psi - psi_d)
         tau = g.m66 * a_d + g.d66 * r_d - (g.kp * e + g.kd * (r - r_d) + g.kp * self.integral / g.ti)
-        self.integral += h * e
+        self.integral = self.integral + h * e
         return tau
 
 
@@ -199,22 +238,25 @@ class LOSHeading:
 
     curve: Curve
     gains: LOSGains
+    ships: int = 1
     los: AdaptiveLOS = field(init=False)
     reference: ReferenceModel3 = field(init=False)
 
     def __post_init__(self) -> None:
-        self.los = AdaptiveLOS(self.gains.lookahead, self.gains.adaptation)
-        self.reference = ReferenceModel3(self.gains.reference_frequency, self.gains.reference_damping)
+        self.los = AdaptiveLOS(self.gains.lookahead, self.gains.adaptation, self.ships)
+        self.reference = ReferenceModel3(
+            self.gains.reference_frequency, self.gains.reference_damping, ships=self.ships
+        )
 
-    def step(self, x13: Array, h: float):
-        """(psi_d, r_d, a_d, the PathPoint) for the ship at x13; then advance by h."""
-        point = self.curve.nearest(x13[0], x13[1])
-        velocity = quaternion_to_rotation(x13[3:7]) @ x13[7:10]
-        psi_ref = float(self.los.heading(point)[0])
-        r_ref = float(self.los.heading_rate(point, velocity[0], velocity[1])[0])
+    def step(self, X: Array, h: float):
+        """(psi_d, r_d, a_d, the PathPoint), each (N,), for the ships at X (N, 13); then advance by h."""
+        point = self.curve.nearest(X[:, 0], X[:, 1])
+        x_dot, y_dot = ned_velocity(X)
+        psi_ref = self.los.heading(point)
+        r_ref = self.los.heading_rate(point, x_dot, y_dot)
         if not self.reference.started:
             self.reference.reset(psi_ref, r_ref)
-        out = float(self.reference.psi[0]), float(self.reference.r[0]), float(self.reference.a[0])
+        out = self.reference.psi, self.reference.r, self.reference.a
         self.reference.step(psi_ref, h, r_ref)
         self.los.update(point, h)
         return (*out, point)
@@ -250,30 +292,34 @@ class LosPidGains:
 
 class LosAutopilot:
     """LOS guidance, a heading autopilot (heading_law, built from gains.heading), the surge PI
-    and the roll PD: step(x13, t) -> tau (6,) = [X, 0, 0, K, 0, N] in the body frame (FRD).
+    and the roll PD for N ships: step_batch(X (N, 13), t) -> tau (N, 6) = [X, 0, 0, K, 0, N] in
+    the body frame (FRD); step(x13, t) is a batch of one.
 
     The LOS baselines differ only in heading_law (LosPidAutopilot, sliding_mode.LosIsmcAutopilot)."""
 
     heading_law: type = HeadingPID
 
-    def __init__(self, gains, path: PathSpec) -> None:
-        self.gains = gains
-        self.guidance = LOSHeading(Curve(path.curve, path.direction), gains.los)
-        self.heading = self.heading_law(gains.heading)
-        self.surge = SurgePI(gains.surge)
+    def __init__(self, gains, path: PathSpec, ships: int = 1) -> None:
+        self.gains, self.ships = gains, ships
+        self.guidance = LOSHeading(Curve(path.curve, path.direction), gains.los, ships)
+        self.heading = self.heading_law(gains.heading, ships)
+        self.surge = SurgePI(gains.surge, ships)
         self._last_t: float | None = None
         self.last_point = None
 
-    def step(self, x13: Array, t: float) -> Array:
+    def step_batch(self, X: Array, t: float) -> Array:
         h = 0.0 if self._last_t is None else t - self._last_t
         self._last_t = t
-        (phi, _theta, psi), nu = euler_and_nu(x13)
-        psi_d, r_d, a_d, self.last_point = self.guidance.step(x13, h)
-        tau = np.zeros(6)
-        tau[0] = self.surge.force(nu[0], h)
-        tau[3] = self.gains.roll.moment(phi, nu[3])
-        tau[5] = self.heading.moment(psi, nu[5], psi_d, r_d, a_d, h)
+        angles, nu = euler_and_nu(X)
+        psi_d, r_d, a_d, self.last_point = self.guidance.step(X, h)
+        tau = np.zeros((len(X), 6))
+        tau[:, 0] = self.surge.force(nu[:, 0], h)
+        tau[:, 3] = self.gains.roll.moment(angles[:, 0], nu[:, 3])
+        tau[:, 5] = self.heading.moment(angles[:, 2], nu[:, 5], psi_d, r_d, a_d, h)
         return tau
+
+    def step(self, x13: Array, t: float) -> Array:
+        return self.step_batch(np.asarray(x13, dtype=float)[None], t)[0]
 
 
 class LosPidAutopilot(LosAutopilot):

@@ -25,10 +25,11 @@ Guidance (adaptive LOS, reference model), surge PI and roll PD: pid_autopilot's,
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from ship_plant.kinematics import Array
 from ship_plant.vessel import VesselParameters
 
 from .guidance import ssa
@@ -74,17 +75,21 @@ class IntegralSMCGains:
 @dataclass
 class IntegralSMC:
     gains: IntegralSMCGains
-    integral: float = 0.0  # z = int ssa(psi - psi_d) dt
+    ships: int = 1
+    integral: Array = field(init=False)  # z = int ssa(psi - psi_d) dt, (N,)
 
-    def moment(self, psi: float, r: float, psi_d: float, r_d: float, a_d: float, h: float) -> float:
+    def __post_init__(self) -> None:
+        self.integral = np.zeros(self.ships)
+
+    def moment(self, psi, r, psi_d, r_d, a_d, h: float):
         g = self.gains
-        e_psi = float(ssa(psi - psi_d))
+        e_psi = ssa(psi - psi_d)
         e_r = r - r_d
         r_r_dot = a_d - 2.0 * g.lam * e_r - g.lam**2 * e_psi
         r_r = r_d - 2.0 * g.lam * e_psi - g.lam**2 * self.integral
         sigma = r - r_r
-        switching = g.k_sigma * float(np.clip(sigma / g.phi_b, -1.0, 1.0))
-        self.integral += h * e_psi
+        switching = g.k_sigma * np.clip(sigma / g.phi_b, -1.0, 1.0)
+        self.integral = self.integral + h * e_psi
         return g.m66 * r_r_dot + g.d66 * r_r - g.d66 * (g.kd * sigma + switching)
 
 

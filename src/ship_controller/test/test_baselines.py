@@ -231,3 +231,46 @@ def test_each_path_baseline_sails_the_task(plant, law, task):
     eta = state_to_eta(run.states[late])
     assert np.abs(eta[:, 3]).max() <= 1e-3  # roll held
     assert np.abs(run.states[late, 7] - spec.speed).max() <= 0.05  # at speed
+
+
+# ---- batch-first: a stack of N laws is N laws ---------------------------------------------------
+
+
+@pytest.mark.parametrize("law", list(BASELINE_LAWS))
+def test_a_stack_of_laws_steps_each_ship_as_its_own_law_bit_for_bit(plant, law):
+    """Three ships, each its own start and gains (speeds, roll pair, set point), stepped as one stack
+    of three and each alone through 2 s of closed loop: the same wrench and states, bit for bit."""
+    from ship_controller.baseline_laws import stack_laws
+    from ship_plant.integration import rk4_step
+
+    def one(i):
+        spec = PathSpec(SINE.curve, [1.5, 1.2, 1.0][i], 1)
+        return build_law(law, VESSEL, spec, roll_alpha=[4.0, 2.0, 6.0][i], setpoint=(1.0 * i, -0.5, 0.1 * i))
+
+    starts = [
+        make_state(
+            [0.3 * i, -0.2 * i, 0.0, 0.02 * i, 0.0, 0.37 + 0.05 * i], [1.5 - 0.2 * i, 0.1, 0, 0, 0, 0.01]
+        )
+        for i in range(3)
+    ]
+    alone = []
+    for i in range(3):
+        run = simulate_law(plant, one(i).step, starts[i], 0.01, 2.0)
+        alone.append(run)
+    stacked = stack_laws([one(i) for i in range(3)])
+    assert stacked.ships == 3
+    X = np.array(starts)
+    for k in range(len(alone[0].t)):
+        tau = stacked.step_batch(X, alone[0].t[k])  # simulate_law's t: k dt_ns / 1e9
+        for i in range(3):
+            assert np.array_equal(tau[i], alone[i].wrench[k]), (law, k, i, tau[i] - alone[i].wrench[k])
+            assert np.array_equal(X[i], alone[i].states[k]), (law, k, i)
+        X = np.array([rk4_step(plant.state_derivative, X[i], tau[i], 0.01, 1) for i in range(3)])
+    assert np.abs(alone[0].wrench).max() > 0
+    if law != "dp_pid":
+        with pytest.raises(ValueError, match="different laws or curves"):
+            stack_laws([build_law(law, VESSEL, CIRCLE), build_law(law, VESSEL, SINE)])
+    stepped = one(0)
+    stepped.step(starts[0], 0.0)
+    with pytest.raises(ValueError, match="not stepped"):
+        stack_laws([stepped, one(1)])

@@ -507,7 +507,9 @@ def simulate_batch(objects: list[SampleObjects]) -> list[SampleRun]:
     Ship i gets exactly what simulate(objects[i]) gives, bit for bit (tested): every kernel
     here runs the same per-ship code for each row as its one-ship wrapper does for one ship.
     - the controller: one step_batch of the compiled controller for the N ships when their
-      controllers differ only in numbers (batch_controller), else each ship's own step;
+      controllers differ only in numbers (batch_controller); else one step_batch per baseline
+      law and curve (baseline_laws.stack_laws: the laws are batch-first) and each other ship's
+      own step;
     - the wind: batch_gust_step advances every ship's gust process (its own stream of
       normals, drawn GUST_BLOCK at a time), batch_wind_load the ships with the same windage,
       at each ship's mean speed + gust as EnvironmentLoads.wind has them; the waves:
@@ -521,6 +523,7 @@ def simulate_batch(objects: list[SampleObjects]) -> list[SampleRun]:
     ship's EnvironmentLoads holds its gust speed, last time and unused normals, as after its
     single run.
     """
+    from ship_controller.baseline_laws import stack_laws
     from ship_disturbance.morison import batch_morison_load
     from ship_disturbance.waves import SEA_COLUMNS
     from ship_disturbance.wind import GUST_BLOCK, batch_gust_step, batch_wind_load
@@ -604,6 +607,17 @@ def simulate_batch(objects: list[SampleObjects]) -> list[SampleRun]:
         return [simulate(o) for o in objects]  # error rows of one width per batch
     if shared is None and with_controller:
         m = len(objects[with_controller[0]].constraint_names)
+    # the baseline laws: the ships of one law on one curve as one law of N ships (stack_laws)
+    baselines: dict[tuple, list[int]] = {}
+    if shared is None:
+        for i in with_controller:
+            if objects[i].baseline:
+                baselines.setdefault(objects[i].controller.law.batch_key, []).append(i)
+    baseline_groups = [
+        (np.array(members), stack_laws([objects[i].controller.law for i in members]))
+        for members in baselines.values()
+    ]
+    one_by_one = [i for i in with_controller if not objects[i].baseline]
     T = np.array([k * first.dt_ns / NS_PER_S for k in range(steps + 1)])  # as the loops compute t
     states = np.zeros((steps + 1, n, STATE_SIZE))
     record = {key: np.zeros((steps + 1, n, 6)) for key in WRENCH_KEYS}
@@ -629,12 +643,12 @@ def simulate_batch(objects: list[SampleObjects]) -> list[SampleRun]:
             errors[k, :, 2 * m] = out.conditioning
             errors[k, :, 2 * m + 1] = out.residual
         else:
-            for i in live.tolist():
-                if objects[i].controller is not None:
+            for members, law in baseline_groups:  # a frozen ship's row is computed on its last state, ignored
+                control[members] = law.step_batch(X[members], t)
+            for i in one_by_one:
+                if active[i]:
                     o = objects[i].controller.step(X[i].copy(), t)
                     control[i] = o.total
-                    if objects[i].baseline:
-                        continue
                     record["control/constraint_wrench"][k, i] = o.constraint_force
                     record["control/uncertainty_wrench"][k, i] = o.uncertainty_force
                     errors[k, i] = np.concatenate(
