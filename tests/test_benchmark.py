@@ -264,3 +264,32 @@ def test_a_batch_of_baselines_and_udwadia_kalaba_gives_each_run_alone(tmp_path):
         for key, value in alone.items():
             if key.startswith(("score.", "metric.")) and isinstance(value, float):
                 assert value == row[key] or (math.isnan(value) and math.isnan(row[key])), key
+
+
+def test_the_paper_s_fig2_task_and_its_yaw_figure(tmp_path):
+    """benchmarks/paper_fig2.yaml (yaw held at zero from the paper's start, sailing the line y = 9 m):
+    the 6-DOF run stays planar (the 3-DOF case), and the benchmark draws Udwadia-Kalaba's yaw error
+    against the backstepping stand-in's, nominal and uncertain."""
+    from ship_sweep.engine import run_batch
+
+    file = tmp_path / "fig2.yaml"
+    file.write_text(
+        f"duration: 4.0\nseeds: 1\ncontrollers: [udwadia_kalaba, backstepping]\n"
+        f"tasks:\n  fig2: {{scenario: {REPO / 'benchmarks' / 'paper_fig2.yaml'}}}\n"
+        "conditions:\n  nominal: {}\n" + UNCERTAIN
+    )
+    bench = benchmark.load_benchmark(file)
+    rows = [row for chunk in benchmark.plan(bench) for row in run_batch(chunk)]
+    by = {(r["controller"], r["condition"]): r for r in rows}
+    assert len(by) == 4 and all(r["status"] == "ok" and not r["score.failed"] for r in rows)
+    for c in ("udwadia_kalaba", "backstepping"):
+        nominal = by[(c, "nominal")]
+        # from rest at the paper's pose, north along y = 9: roll held, heave and pitch small, on the line
+        assert nominal["score.roll_max"] < 1e-9 and nominal["score.heave_max"] < 1e-3
+        assert nominal["score.pitch_max"] < 2e-3 and nominal["score.cross_track_max"] < 1e-9
+        assert nominal["track.t"][-1] == pytest.approx(4.0)
+        assert by[(c, "uncertain")]["score.heading_rms"] > 0  # the river turns the ship
+    assert len(by[("backstepping", "uncertain")]["track.heading_error"]) == 41
+    written = benchmark.figures(rows, bench, tmp_path)
+    assert tmp_path / "figures" / "yaw-fig2.png" in written
+    assert (tmp_path / "figures" / "yaw-fig2.png").stat().st_size > 10_000

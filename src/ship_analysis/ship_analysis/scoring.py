@@ -11,7 +11,8 @@ group: curve, speed, direction) or a set point [x, y, psi] to hold.
 - heading error: against the path's unit tangent, or psi - psi_set, wrapped to (-pi, pi];
 - speed error: the speed along the path - U, or the horizontal ground speed (set point: 0);
 - RMS, max |.| and IAE = sum |e| dt over the whole run, and over its last quarter ("late");
-- roll RMS and max |phi|;
+- roll RMS and max |phi|; max |z| (heave from the equilibrium draught) and max |theta| (pitch):
+  how far the 6-DOF run is from a 3-DOF one (the paper's Fig. 2 case, docs/benchmark.md);
 - mechanical energy sum |tau . nu| dt (tau the control wrench, nu the body velocity; the
   wrench is held over a step) and total variation sum_k sum_i |tau_{k+1,i} - tau_{k,i}|
   (N and N m summed as numbers: chatter);
@@ -67,7 +68,8 @@ def score(
     if len(t) < 2:
         return {"failed": True, "failed_at_s": float(t[0]) if len(t) else 0.0, "failure": "no steps"}
     cross, heading, speed = errors(t, states, task)
-    roll = quaternion_to_euler(states[:, 3:7])[:, 0]
+    angles = quaternion_to_euler(states[:, 3:7])
+    roll = angles[:, 0]
     dt = np.diff(t)
     hold = np.append(dt, 0.0)  # each step's value held until the next step (the last: not at all)
     late = t >= t[0] + LATE_FRACTION * (t[-1] - t[0])
@@ -83,6 +85,8 @@ def score(
         "heading_late_rms": float(np.sqrt(np.mean(heading[late] ** 2))),
         "roll_rms": float(np.sqrt(np.mean(roll**2))),
         "roll_max": float(np.abs(roll).max()),
+        "heave_max": float(np.abs(states[:, 2]).max()),
+        "pitch_max": float(np.abs(angles[:, 1]).max()),
         "speed_rms": float(np.sqrt(np.mean(speed**2))),
         "energy": float(np.sum(np.abs(np.einsum("ni,ni->n", tau, states[:, 7:13])) * hold)),
         "total_variation": float(np.sum(np.abs(np.diff(tau, axis=0)))),
@@ -105,15 +109,17 @@ def score(
 
 
 def track(t: np.ndarray, states: np.ndarray, task: dict, every: int = 10) -> dict[str, list[float]]:
-    """For the figures, at every `every`-th step and the last: the time, the horizontal track (x, y)
-    and the cross-track error (errors()[0])."""
+    """For the figures, at every `every`-th step and the last: the time, the horizontal track (x, y),
+    the cross-track error and the heading (yaw) error (errors()[0], [1])."""
     index = np.unique(np.append(np.arange(0, len(states), every), len(states) - 1))
     t, states = np.asarray(t)[index], np.asarray(states)[index]
+    cross, heading, _ = errors(t, states, task)
     return {
         "track.t": t.tolist(),
         "track.x": states[:, 0].tolist(),
         "track.y": states[:, 1].tolist(),
-        "track.cross_track": errors(t, states, task)[0].tolist(),
+        "track.cross_track": cross.tolist(),
+        "track.heading_error": heading.tolist(),
     }
 
 

@@ -12,7 +12,8 @@ ship_analysis.scoring.score, from the batch state or from the bag.
 
 Writes DIR/rows.parquet (one row per run), DIR/table.md (mean +- sd over the seeds per
 controller x task x condition, the best of each column in bold, failures counted) and
-DIR/figures/ (tracks per task, metric bars with the seeds' spread).
+DIR/figures/ (tracks per task, errors against time, metric bars with the seeds' spread, and the
+yaw error of Udwadia-Kalaba against the backstepping stand-in for [37]: the paper's Fig. 2).
 """
 
 from __future__ import annotations
@@ -600,6 +601,43 @@ def figures(rows: list[dict], bench: Benchmark, out: Path) -> list[Path]:
             ax.legend(fontsize=7)
         fig.tight_layout()
         path = folder / f"errors-{task_name}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    # the paper's Fig. 2 counterpart: yaw (heading) error against time, Udwadia-Kalaba against the
+    # backstepping stand-in for [37], one panel per condition (the fig2 task's is Fig. 2's own case)
+    for task_name, task in bench.tasks.items():
+        conditions = [c for c in bench.conditions if (task_name, c) in groups]
+        pair = [
+            c
+            for c in ("udwadia_kalaba", "backstepping")
+            if any(c in groups[(task_name, k)] for k in conditions)
+        ]
+        if not task.path or not conditions or len(pair) < 2:
+            continue
+        fig, axes = plt.subplots(1, len(conditions), figsize=(6 * len(conditions), 4), squeeze=False)
+        for ax, condition in zip(axes[0], conditions, strict=True):
+            for controller in pair:
+                color = None
+                for j, r in enumerate(groups[(task_name, condition)].get(controller, [])):
+                    if r.get("track.heading_error") is None:
+                        continue
+                    e = np.abs(np.array(r["track.heading_error"], dtype=float))
+                    (line,) = ax.semilogy(
+                        r["track.t"],
+                        np.maximum(e, 1e-16),
+                        lw=0.8,
+                        alpha=0.9 if j == 0 else 0.35,
+                        color=color,
+                        label=_label(controller) if j == 0 else None,
+                    )
+                    color = line.get_color()
+            ax.set_title(f"{task_name}, {condition}: yaw error (all seeds; 1e-16: zero)", fontsize=9)
+            ax.set_xlabel("t (s)")
+            ax.set_ylabel("|ψ − ψ_path| (rad)")
+            ax.legend(fontsize=7)
+        fig.tight_layout()
+        path = folder / f"yaw-{task_name}.png"
         fig.savefig(path, dpi=110)
         plt.close(fig)
         written.append(path)
