@@ -4,7 +4,7 @@
 # plant of the uncertain condition is not it, and no controller knows the wind, the sea or
 # the current.  Gains are each controller's own rule, fixed before any seed runs.
 duration: 60.0        # s of each run (dt 0.01 s: the tasks' scenarios)
-seeds: 5              # disturbance seeds of a condition with a disturbance (--seeds N)
+seeds: 10             # disturbance seeds of a condition with a disturbance (--seeds N)
 seed: 1               # the first of them: seed, seed + 1, ...
 corridor: 5.0         # m: a run farther than this from its path (or set point) has failed
 controllers:
@@ -18,6 +18,7 @@ tasks:                # each a scenario of the Udwadia-Kalaba controller: its st
   circle: {scenario: circle_nominal}           # R = 30 m at 1 m/s
   river_bend: {scenario: river_bend_nominal}   # y = 5 sin(pi x / 40) at 1.5 m/s
   station: {scenario: station_keeping}         # hold the start pose after a kick
+  fig2: {scenario: paper_fig2.yaml}            # the paper's Fig. 2 case: yaw held at 0 from its start
 conditions:
   nominal: {}         # the nominal ship, no environment: one run (nothing to seed)
   uncertain:          # paper_uncertain_compensated's river: dM 20 %, dQ 30 %, wind, waves, current

@@ -253,9 +253,11 @@ def test_a_batch_of_baselines_and_udwadia_kalaba_gives_each_run_alone(tmp_path):
     file.write_text(
         "duration: 2.0\nseeds: 2\ncontrollers: [udwadia_kalaba, los_pid, los_ismc, backstepping, dp_pid]\n"
         "tasks:\n  circle: {scenario: circle_nominal}\n  station: {scenario: station_keeping}\n"
-        "conditions:\n" + UNCERTAIN
+        "conditions:\n  nominal: {}\n" + UNCERTAIN
     )
-    tasks = [t for chunk in benchmark.plan(benchmark.load_benchmark(file)) for t in chunk]
+    chunks = benchmark.plan(benchmark.load_benchmark(file))
+    assert len(chunks) == 6 and all(len(c) == 3 for c in chunks)  # per controller x task: 1 + 2 seeds
+    tasks = [t for chunk in chunks for t in chunk]
     assert {t["labels"]["controller"] for t in tasks} == set(benchmark.CONTROLLERS)
     batch = run_batch(tasks)
     for task, row in zip(tasks, batch, strict=True):

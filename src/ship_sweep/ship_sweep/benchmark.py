@@ -306,12 +306,14 @@ def score_spec(bench: Benchmark, task: str) -> dict:
 
 
 def plan(bench: Benchmark) -> list[list[dict]]:
-    """The engine's tasks, one chunk per controller x task x condition (its seeds stepped together)."""
-    chunks, index = [], 0
+    """The engine's tasks, one chunk per controller x task: every condition's seeds stepped together
+    (one batch, one law of N ships: a batch gives each run what it gives alone, tested)."""
+    chunks: dict[tuple[str, str], list[dict]] = {}
+    index = 0
     for controller, task, condition in combinations(bench):
         text = dump(scenario_of(bench, controller, task, condition))
         disturbed = "disturbance" in bench.conditions[condition]
-        chunk = []
+        chunk = chunks.setdefault((controller, task), [])
         for seed in seeds_of(bench, condition):
             overrides = {"plant": {}, "controller": {}} | (
                 {"disturbance": {"seed": seed}} if disturbed else {}
@@ -335,8 +337,7 @@ def plan(bench: Benchmark) -> list[list[dict]]:
                 }
             )
             index += 1
-        chunks.append(chunk)
-    return chunks
+    return list(chunks.values())
 
 
 def check(bench: Benchmark, chunks: list[list[dict]]) -> None:
@@ -344,8 +345,12 @@ def check(bench: Benchmark, chunks: list[list[dict]]) -> None:
     from .engine import build_task, building
 
     with building():
-        for chunk in chunks:
-            task = chunk[0]
+        firsts = {
+            (t["labels"]["controller"], t["labels"]["task"], t["labels"]["condition"]): t
+            for c in chunks
+            for t in reversed(c)
+        }
+        for task in firsts.values():
             labels = task["labels"]
             try:
                 build_task(task)
@@ -750,7 +755,7 @@ def main(args) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     runs = sum(len(c) for c in chunks)
     print(
-        f"ship-sim benchmark: {runs} runs in-process on Dask ({len(chunks)} controller x task x condition)",
+        f"ship-sim benchmark: {runs} runs in-process on Dask ({len(chunks)} controller x task batches)",
         file=sys.stderr,
         flush=True,
     )
