@@ -63,7 +63,7 @@ def rotate_back(psi: Array, a: Array) -> Array:
 
 def skew_yaw(r: Array, a: Array) -> Array:
     """S(r) a of N ships, S(r) = [[0, -r, 0], [r, 0, 0], [0, 0, 0]]: r (N,), a (N, 3)."""
-    return np.stack([-r * a[:, 1], r * a[:, 0], np.zeros_like(r)], axis=1)
+    return np.stack([-r * a[:, 1], r * a[:, 0], np.zeros(len(r))], axis=1)
 
 
 def times(M: Array, a: Array) -> Array:

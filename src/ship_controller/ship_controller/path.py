@@ -198,9 +198,14 @@ def closest_points(f, gradient, xs, ys, iterations: int = 8):
             break
         gx, gy = gradient(qx, qy)
         tx, ty = unit_tangent(gx, gy, 1.0)
-        along = np.nan_to_num((px - qx) * tx + (py - qy) * ty)
-        qx, qy = qx + along * np.nan_to_num(tx), qy + along * np.nan_to_num(ty)
+        along = _nan_to_num((px - qx) * tx + (py - qy) * ty)
+        qx, qy = qx + along * _nan_to_num(tx), qy + along * _nan_to_num(ty)
     return qx, qy
+
+
+def _nan_to_num(a):
+    """np.nan_to_num(a), without its four passes when every value is finite (the baselines' hot path)."""
+    return a if np.isfinite(a).all() else np.nan_to_num(a)
 
 
 def cross_track_error(f, gradient, xs, ys, iterations: int = 8):
