@@ -14,11 +14,17 @@ Writes DIR/rows.parquet (one row per run), DIR/table.md (mean +- sd over the see
 controller x task x condition, the best of each column in bold, failures counted) and
 DIR/figures/ (tracks per task, errors against time, metric bars with the seeds' spread, and the
 yaw error of Udwadia-Kalaba against the backstepping stand-in for [37]: the paper's Fig. 2).
+As they complete, each batch's rows (and each DDS run's) are written as DIR/results/part-*.parquet
+(ship_sweep.execution.write_part: complete or absent), so `ship-sim benchmark DIR --resume` keeps
+the rows done and runs the rest (DIR/benchmark.json: the file, its text, --seeds and --node; the
+sweep's flock on DIR/.sweep.lock: one process writes DIR).
 """
 
 from __future__ import annotations
 
+import argparse
 import copy
+import json
 import math
 import os
 import sys
@@ -365,18 +371,26 @@ def check(bench: Benchmark, chunks: list[list[dict]]) -> None:
 # ---- running -----------------------------------------------------------------------------
 
 
-def run_in_process(chunks: list[list[dict]], scheduler: str | None, workers: int) -> list[dict]:
+def run_in_process(
+    chunks: list[list[dict]], scheduler: str | None, workers: int, out: Path | None = None
+) -> list[dict]:
+    """The chunks on Dask; with out, each chunk's rows written as a part (DIR/results) as it completes."""
     from distributed import as_completed
 
-    from .execution import _client, run_tasks
+    from .execution import _client, run_tasks, write_part
 
+    if not chunks:
+        return []
     client, cluster = _client(scheduler, workers)
     parent = None if scheduler else os.getpid()
     rows: list[dict] = []
     try:
         futures = [client.submit(run_tasks, chunk, parent, True, pure=False) for chunk in chunks]
         for future in as_completed(futures):
-            rows += future.result()
+            done = future.result()
+            if out is not None:
+                write_part(out, done)
+            rows += done
     finally:
         client.close()
         if cluster is not None:
@@ -384,8 +398,20 @@ def run_in_process(chunks: list[list[dict]], scheduler: str | None, workers: int
     return rows
 
 
-def run_dds(bench: Benchmark, name: str, program: list[str], out: Path, first_index: int) -> list[dict]:
-    """The stranger's controller on every task and condition over the DDS graph, scored from its bags."""
+def run_dds(
+    bench: Benchmark,
+    name: str,
+    program: list[str],
+    out: Path,
+    first_index: int,
+    done: set[int] = frozenset(),
+    write: bool = False,
+) -> list[dict]:
+    """The stranger's controller on every task and condition over the DDS graph, scored from its bags.
+
+    Runs whose index is in done are skipped (--resume); write: each row a part as it is scored."""
+    import shutil
+
     import numpy as np
 
     from ship_analysis.analysis import read_bag
@@ -393,13 +419,20 @@ def run_dds(bench: Benchmark, name: str, program: list[str], out: Path, first_in
     from ship_bringup.runner import run
     from ship_bringup.scenario import load_scenario
 
+    from .execution import write_part
+
     label = f"node:{Path(program[-1]).stem}"
     rows, index = [], first_index
     for task in bench.tasks:
         for condition in bench.conditions:
             for seed in seeds_of(bench, condition):
+                if index in done:
+                    index += 1
+                    continue
                 start = time.perf_counter()
                 folder = out / "dds" / f"{Path(program[-1]).stem}-{task}-{condition}-s{seed}"
+                if folder.exists():  # a run cut short before its row was written: run again
+                    shutil.rmtree(folder)
                 folder.parent.mkdir(parents=True, exist_ok=True)
                 scenario = scenario_of(bench, None, task, condition)
                 if "/**/disturbance" in scenario:
@@ -445,6 +478,8 @@ def run_dds(bench: Benchmark, name: str, program: list[str], out: Path, first_in
                     }
                 row["bag"] = str(bag)
                 row["wall_s"] = time.perf_counter() - start
+                if write:
+                    write_part(out, [row])
                 rows.append(row)
     return rows
 
@@ -696,10 +731,17 @@ def add_parser(sub) -> None:
         "benchmark",
         help="controllers x tasks x conditions x seeds on the same ship: rows, table.md, figures",
         description="ship-sim benchmark BENCH.yaml --out DIR [--seeds N] [--scheduler ADDR] "
-        "[--node controller=PROGRAM]",
+        "[--node controller=PROGRAM]; ship-sim benchmark DIR --resume",
     )
-    p.add_argument("file", type=Path, help="a benchmark file (benchmarks/controllers.yaml)")
-    p.add_argument("--out", type=Path, required=True, help="output folder, new or empty")
+    p.add_argument(
+        "file", type=Path, help="a benchmark file (benchmarks/controllers.yaml); with --resume: its --out"
+    )
+    p.add_argument("--out", type=Path, help="output folder, new or empty")
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="ship-sim benchmark DIR --resume: keep the rows DIR has, run the rest, write the table",
+    )
     p.add_argument(
         "--seeds", type=int, help="disturbance seeds per condition with a disturbance (default: the file's)"
     )
@@ -717,12 +759,48 @@ def add_parser(sub) -> None:
     )
 
 
+SAVED = "benchmark.json"  # DIR/benchmark.json: what --resume needs (the file, its text, --seeds, --node)
+
+
+def _resumed(args) -> tuple[Path, argparse.Namespace]:
+    """(DIR, the run's own arguments) of `ship-sim benchmark DIR --resume`, from DIR/benchmark.json."""
+    out = args.file
+    if args.out is not None and args.out.resolve() != out.resolve():
+        raise BenchmarkError(
+            f"--resume: give the folder alone (ship-sim benchmark DIR --resume), not --out {args.out}"
+        )
+    if args.node or args.seeds is not None:
+        raise BenchmarkError("--resume: --seeds and --node are the run's own (DIR/benchmark.json)")
+    try:
+        saved = json.loads((out / SAVED).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        raise BenchmarkError(f"--resume: {out} holds no benchmark ({SAVED} missing or unreadable)") from None
+    file = Path(saved["file"])
+    try:
+        text = file.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise BenchmarkError(f"--resume: the benchmark file {file}: {exc.strerror}") from None
+    if text != saved["text"]:
+        raise BenchmarkError(f"--resume: {file} changed since {out} was started; start a new --out")
+    return out, argparse.Namespace(
+        **{**vars(args), "file": file, "out": out, "seeds": saved["seeds"], "node": saved["node"]}
+    )
+
+
 def main(args) -> int:
     """Exit 0 done, 2 a bad benchmark file or option (nothing run)."""
     from ship_bringup.runner import RunError, check_program, node_program
 
+    from .execution import Claim, SweepError, read_rows
+
     start = time.perf_counter()
+    claim = None
+    args = argparse.Namespace(**({"resume": False} | vars(args)))
     try:
+        if args.resume:
+            _, args = _resumed(args)
+        elif args.out is None:
+            raise BenchmarkError("--out: required (a new or empty folder)")
         programs = []
         for spec in args.node:
             try:
@@ -737,8 +815,8 @@ def main(args) -> int:
             programs.append((name, program))
         if args.workers < 1:
             raise BenchmarkError("--workers: must be >= 1")
-        if args.out.exists() and (not args.out.is_dir() or any(args.out.iterdir())):
-            raise BenchmarkError(f"--out {args.out}: exists and is not an empty folder")
+        if not args.resume and args.out.exists() and (not args.out.is_dir() or any(args.out.iterdir())):
+            raise BenchmarkError(f"--out {args.out}: exists and is not an empty folder (--resume?)")
         bench = load_benchmark(args.file, args.seeds)
         chunks = plan(bench)
         check(bench, chunks)
@@ -746,31 +824,53 @@ def main(args) -> int:
             from .execution import connect
 
             connect(args.scheduler).close()
+        claim = Claim(args.out, new=not args.resume)  # the sweep's flock: one process writes DIR
     except BenchmarkError as exc:
         print(f"ship-sim benchmark: {exc}", file=sys.stderr)
+        return 2
+    except SweepError as exc:
+        print(f"ship-sim benchmark: {exc}".replace("another sweep", "another benchmark"), file=sys.stderr)
         return 2
     except Exception as exc:  # connect's SweepError and the like: one line
         print(f"ship-sim benchmark: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
-    args.out.mkdir(parents=True, exist_ok=True)
-    runs = sum(len(c) for c in chunks)
-    print(
-        f"ship-sim benchmark: {runs} runs in-process on Dask ({len(chunks)} controller x task batches)",
-        file=sys.stderr,
-        flush=True,
-    )
-    rows = run_in_process(chunks, args.scheduler, args.workers)
-    for name, program in programs:
-        print(f"ship-sim benchmark: {program[-1]} over DDS", file=sys.stderr, flush=True)
-        rows += run_dds(bench, name, program, args.out, len(rows))
-    rows.sort(key=lambda r: r["index"])
-    write_rows(args.out, rows)
-    (args.out / "table.md").write_text(table(rows), encoding="utf-8")
-    figures(rows, bench, args.out)
+    try:
+        out = args.out
+        if not args.resume:
+            saved = {
+                "file": str(Path(args.file).resolve()),
+                "text": Path(args.file).read_text(encoding="utf-8"),
+                "seeds": args.seeds,
+                "node": list(args.node),
+            }
+            (out / SAVED).write_text(json.dumps(saved, indent=1), encoding="utf-8")
+        for tmp in (out / "results").glob(".part-*.tmp") if (out / "results").exists() else []:
+            tmp.unlink()  # a part a kill left half written is no result
+        done = {r["index"] for r in read_rows(out)}
+        todo = [[t for t in chunk if t["index"] not in done] for chunk in chunks]
+        todo = [chunk for chunk in todo if chunk]
+        runs = sum(len(c) for c in chunks)
+        print(
+            f"ship-sim benchmark: {sum(len(c) for c in todo)} of {runs} runs in-process on Dask "
+            f"({len(todo)} controller x task batches)" + (f"; {len(done)} rows kept" if args.resume else ""),
+            file=sys.stderr,
+            flush=True,
+        )
+        run_in_process(todo, args.scheduler, args.workers, out)
+        for name, program in programs:
+            print(f"ship-sim benchmark: {program[-1]} over DDS", file=sys.stderr, flush=True)
+            run_dds(bench, name, program, out, runs, done, write=True)
+            runs += sum(len(seeds_of(bench, c)) for _ in bench.tasks for c in bench.conditions)
+        rows = read_rows(out)
+        write_rows(out, rows)
+        (out / "table.md").write_text(table(rows), encoding="utf-8")
+        figures(rows, bench, out)
+    finally:
+        claim.release()
     failed = sum(bool(r.get("score.failed")) or r.get("status") == "error" for r in rows)
     print(
-        f"ship-sim benchmark: {len(rows)} runs, {failed} failed; {args.out / 'table.md'}, "
-        f"{args.out / 'rows.parquet'}, figures in {args.out / 'figures'}; "
+        f"ship-sim benchmark: {len(rows)} runs, {failed} failed; {out / 'table.md'}, "
+        f"{out / 'rows.parquet'}, figures in {out / 'figures'}; "
         f"{time.perf_counter() - start:.1f} s wall"
     )
     return 0
