@@ -47,12 +47,13 @@ format: $(STAMP)
 	$(VENV)/bin/ruff check --fix .
 
 # The performance report (one table, every row measured in one run); the switching study;
-# the sweep engine; the allocation solvers side by side.
+# the sweep engine; the allocation solvers side by side; the baseline laws in the engine (docs/benchmark.md).
 bench: $(STAMP)
 	$(PY) bench/report.py
 	$(PY) bench/switching_forms.py
 	$(PY) bench/bench_sweep.py
 	$(PY) bench/bench_allocation.py
+	$(PY) bench/bench_baselines.py
 
 # The ROS way: build the packages with colcon and run their tests with colcon test, inside
 # the venv so it finds rclpy (docker/Dockerfile runs the same scripts on ros:jazzy).
