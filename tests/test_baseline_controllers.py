@@ -66,3 +66,42 @@ def test_baseline_node_reproduces_the_in_process_loop_bit_for_bit(ros_context, s
     assert over_dds.shape == reference.states.shape
     assert np.array_equal(over_dds, reference.states), np.abs(over_dds - reference.states).max()
     assert np.abs(reference.wrench).max() > 0  # it did steer
+
+
+def test_baseline_node_through_real_actuators_answers_every_step(ros_context, start_node):
+    """actuation.mode generalised: the law's wrench allocated to the catamaran's propellers, rudders,
+    tunnel thruster and fins (the plant's control_input actuators); the plant steps on the commands
+    for the whole run, and the backstepping stand-in still holds the circle."""
+    from ship_controller.guidance import Curve
+
+    client = LockstepClient(ros_context, control=None, disturbance=None)
+    try:
+        controller = start_node(
+            "controller",
+            {"baseline": {"law": "backstepping"}, "path": CIRCLE, "actuation": {"mode": "generalised"}},
+            module=MODULE,
+        )
+        plant = start_node(
+            "plant",
+            {
+                "control_input": "actuators",
+                "dt": DT,
+                "duration": DURATION,
+                "required_inputs": ["control"],
+                "observers": 1,
+                "initial_pose": POSE,
+                "initial_velocity": VELOCITY,
+            },
+        )
+        assert client.spin_until(lambda: plant.poll() is not None, 120.0), plant.last_lines()
+        assert plant.wait(5.0) == 0, plant.last_lines()
+        client.spin_for(0.2)
+        assert controller.poll() is None, controller.last_lines()
+        states = client.states()
+    finally:
+        client.close()
+    assert states.shape == (round(DURATION / DT) + 1, 13) and np.all(np.isfinite(states))
+    cross = Curve(CIRCLE["curve"], 1).nearest(states[:, 0], states[:, 1]).cross_track
+    assert abs(cross[0]) == pytest.approx(0.3, abs=1e-9)
+    # slower than the ideal wrench (the actuators' lags and rates), but on its way back to the circle
+    assert abs(cross[-1]) < 0.3 and abs(cross[-1]) < abs(cross[-50]) < np.abs(cross).max()

@@ -14,6 +14,13 @@ The runner starts this node as the scenario's `controller` when its controller s
 ship_controller, as controller_node: the analysis reads the path from it) it names the law
 and the path group; on control/analysis it publishes [stamp_s, fx .. mz of the law's wrench]
 per step (labels baseline_fx ..), for the analysis.
+
+Through real actuators (the plant's `control_input: actuators`): `actuation.mode generalised`
+allocates the law's wrench to the actuator set's channels as controller_node's mode generalised
+does (ship_controller.actuation.Actuation: what the channels can reach in a step, weighted by the
+nominal M^-1), publishes one std_msgs/Float64 per channel, the demand on control/wrench (for the
+analysis), and control/actuation [stamp_s, commands, residual per wrench row, saturated force
+variables] as controller_node does.
 """
 
 from __future__ import annotations
@@ -23,7 +30,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 
 from ship_graph.lifecycle import run_node
 from ship_graph.messages import NS_PER_S, make_wrench, ns_to_stamp, stamp_to_ns, state_from_odometry
@@ -36,6 +43,7 @@ from .baseline_laws import BASELINE_LAWS, build_law
 from .path import declare_path
 
 ANALYSIS_TOPIC = "control/analysis"
+ACTUATION_TOPIC = "control/actuation"  # as controller_node's
 DIAGNOSTICS_TOPIC = "/diagnostics"
 DIAGNOSTICS_HARDWARE_ID = "ship_controller"  # as controller_node: the analysis reads the path from it
 ANALYSIS_LABELS = (
@@ -81,8 +89,26 @@ class BaselineControllerNode(Node):
         self.diagnostics_period_ns = round(
             d("diagnostics_period", 1.0, "simulated s between /diagnostics", 1e-3, 1e6) * NS_PER_S
         )
-        self.law = build_law(self.law_name, load_vessel(vessel_file), self.path, **settings)
+        vessel = load_vessel(vessel_file)
+        self.law = build_law(self.law_name, vessel, self.path, **settings)
+        self.actuation = self._declare_actuation(d, vessel)
         self.wrench_pub = self.create_publisher(WrenchStamped, CONTROL_WRENCH_TOPIC, WRITER_QOS)
+        reply_pub = self.wrench_pub
+        if self.actuation is not None:
+            channels = self.actuation.actuators.channels
+            self.command_pubs = [self.create_publisher(Float64, c.topic, WRITER_QOS) for c in channels]
+            reply_pub = self.command_pubs[-1]  # the plant reads them all; it steps on the last
+            self.actuation_pub = self.create_publisher(Float64MultiArray, ACTUATION_TOPIC, WRITER_QOS)
+            labels = (
+                ["stamp_s"]
+                + [f"command_{c.name}" for c in channels]
+                + [f"residual_{r}" for r in ("fx", "fy", "fz", "mx", "my", "mz")]
+                + ["saturated"]
+            )
+            self.actuation_msg = Float64MultiArray()
+            self.actuation_msg.layout.dim = [
+                MultiArrayDimension(label=",".join(labels), size=len(labels), stride=len(labels))
+            ]
         self.analysis_pub = self.create_publisher(Float64MultiArray, ANALYSIS_TOPIC, WRITER_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, WRITER_QOS)
         self.analysis = Float64MultiArray()
@@ -92,7 +118,7 @@ class BaselineControllerNode(Node):
             )
         ]
         self._next_diagnostics_ns: int | None = None
-        self.odometry = OdometryAnswerer(self, self.on_odom, self.wrench_pub)
+        self.odometry = OdometryAnswerer(self, self.on_odom, reply_pub)
         where = (
             f"path {self.path.curve} = 0 at {self.path.speed} m/s"
             if self.path
@@ -101,6 +127,28 @@ class BaselineControllerNode(Node):
         self.get_logger().info(
             f"baseline {self.law_name} ({self.law.label}); {where}; gains {self.law.gains}"
         )
+
+    def _declare_actuation(self, d, vessel):
+        """The `actuation` group: None for the ideal 6-DOF wrench (mode none)."""
+        mode = d(
+            "actuation.mode",
+            "none",
+            "none: the law's wrench on control/wrench; generalised: it allocated to the actuators",
+            choices=("none", "generalised"),
+        )
+        actuator_file = d("actuation.actuator_file", "", "the actuator set; empty: the catamaran's")
+        dt = d("actuation.dt", 0.01, "the plant's step, s: each command is held over it", 1e-4, 1.0)
+        if mode == "none":
+            return None
+        # here, not at the top: allocation imports scipy, which a start without actuators skips
+        from ship_plant.actuators import load_actuator_set
+        from ship_plant.dynamics import ShipModel
+
+        from .actuation import Actuation
+
+        nominal = ShipModel(vessel)
+        rho = float(nominal.vessel["rho_water"])
+        return Actuation(load_actuator_set(actuator_file), mode, np.linalg.inv(nominal.M), rho, dt)
 
     def _publish_diagnostics(self, t_ns: int) -> None:
         status = DiagnosticStatus(
@@ -134,6 +182,18 @@ class BaselineControllerNode(Node):
         t_ns = stamp_to_ns(stamp)
         tau = self.law.step(x, t_ns / NS_PER_S)
         self.wrench_pub.publish(make_wrench(tau, stamp, self.body_frame_id))  # first: the plant waits for it
+        if self.actuation is not None:  # the demand is on control/wrench; the plant steps on the commands
+            step = self.actuation.step(tau, x[7:])
+            allocation = step.allocation
+            self.actuation_msg.data = [
+                t_ns / NS_PER_S,
+                *step.commands.tolist(),
+                *allocation.residual.tolist(),
+                allocation.n_saturated,
+            ]
+            self.actuation_pub.publish(self.actuation_msg)
+            for pub, command in zip(self.command_pubs, step.commands, strict=True):
+                pub.publish(Float64(data=float(command)))
         if self._next_diagnostics_ns is None or t_ns >= self._next_diagnostics_ns:
             self._publish_diagnostics(t_ns)
             self._next_diagnostics_ns = t_ns + self.diagnostics_period_ns
