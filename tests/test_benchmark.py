@@ -154,6 +154,10 @@ BAD = [
         "controllers: a non-empty list",
     ),
     ("[1, 2]\n", "must be a mapping"),
+    (
+        "controllers: [los_pid]\ntasks: {c: {scenario: circle_nominal}}\nconditions: {n: {actuators: 3}}\n",
+        "conditions.n.actuators: true or false",
+    ),
 ]
 
 
@@ -417,3 +421,37 @@ def test_each_baseline_sails_the_uncertain_river_without_failure(tmp_path):
         assert r["status"] == "ok" and r["steps"] == 6001, (r["controller"], r["task"], r.get("reason"))
         assert not r["score.failed"], (r["controller"], r["task"], r["score.failure"])
         assert r["score.cross_track_max"] < 1.0 and r["score.roll_max"] > 0  # the river did roll it
+
+
+def test_an_actuated_condition_runs_over_dds_through_the_actuators(tmp_path):
+    """conditions.X.actuators: true: the plant's control_input actuators, Udwadia-Kalaba allocating
+    by its constraints and a baseline by the generalised force, each run over the DDS graph and
+    scored from its bag with the time in saturation; its rows beside the ideal-wrench ones."""
+    file = tmp_path / "actuated.yaml"
+    file.write_text(
+        "duration: 2.0\nseeds: 1\ncontrollers: [udwadia_kalaba, backstepping]\n"
+        "tasks:\n  river: {scenario: river_bend_nominal}\n"
+        "conditions:\n  nominal: {}\n  real: {actuators: true}\n"
+    )
+    bench = benchmark.load_benchmark(file)
+    assert bench.actuated == {"real"} and sum(len(c) for c in benchmark.plan(bench)) == 2
+    out = tmp_path / "out"
+    done = cli(str(file), "--out", str(out), "--workers", "1", timeout=400)
+    assert done.returncode == 0, done.stderr[-3000:]
+    rows = {(r["controller"], r["condition"]): r for r in pq.read_table(out / "rows.parquet").to_pylist()}
+    assert set(rows) == {
+        (c, k) for c in ("udwadia_kalaba", "backstepping") for k in ("nominal", "real (actuated)")
+    }
+    for c in ("udwadia_kalaba", "backstepping"):
+        r = rows[(c, "real (actuated)")]
+        assert r["via"] == "dds" and r["status"] == "ok", r.get("reason")
+        assert 1.9 <= r["score.duration_s"] <= 2.0 and r["score.energy"] > 0
+        assert 0.0 <= r["score.saturation_s"] <= r["score.duration_s"] + 1e-9  # the steps with a bound hit
+        assert r["score.saturated_mean"] >= 0.0
+        scenario = (out / "dds" / f"{c}-river-real-s0.yaml").read_text()
+        assert (
+            "actuators" in scenario
+            and ("constraints" if c == "udwadia_kalaba" else "generalised") in scenario
+        )
+        assert rows[(c, "nominal")]["via"] == "in-process"
+    assert "real (actuated)" in (out / "table.md").read_text()

@@ -101,6 +101,21 @@ def rejection_key(reason: str) -> str:
     return reason
 
 
+def read_actuation(bag: Path) -> tuple[np.ndarray, np.ndarray]:
+    """control/actuation of a run through real actuators (controller_node's, the baseline node's):
+    (stamp_s (n,), the saturated force variables of each step (n,)); empty arrays without it."""
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    t, saturated = [], []
+    with AnyReader([Path(bag)], default_typestore=typestore) as reader:
+        wanted = [c for c in reader.connections if c.topic.endswith("control/actuation")]
+        for connection, _, raw in reader.messages(connections=wanted) if wanted else ():
+            data = reader.deserialize(raw, connection.msgtype).data
+            if len(data) >= 2:
+                t.append(float(data[0]))
+                saturated.append(float(data[-1]))
+    return np.array(t), np.array(saturated)
+
+
 def read_bag(bag: Path, name: str | None = None, max_abs_wrench: float = MAX_ABS_WRENCH) -> RunData:
     """Everything the analysis needs from a bag, by topic name (namespace stripped), what the
     plant applied only (see the module's docstring)."""

@@ -58,7 +58,15 @@ PAPER_COMPENSATION = {
     "epsilon": 0.01,
 }
 KEYS = {"duration", "seeds", "seed", "corridor", "controllers", "tasks", "conditions"}
-CONDITION_KEYS = {"plant", "disturbance"}
+CONDITION_KEYS = {"plant", "disturbance", "actuators"}
+# actuators: true: the plant's control_input actuators (the catamaran's set); each controller
+# allocates its force to them (Udwadia-Kalaba: actuation.mode constraints, roll last, as
+# river_bend_actuated; a baseline: mode generalised).  The engine steps the ideal wrench only,
+# so these runs go over the DDS graph (ship_bringup.runner), scored from their bags.
+ACTUATION = {
+    "udwadia_kalaba": {"mode": "constraints", "actuator_file": "", "weights": {"roll": 0.01}},
+    "baseline": {"mode": "generalised", "actuator_file": ""},
+}
 MAX_SEED = 2**63 - 1
 # (column of the table, score key, unit)
 COLUMNS = (
@@ -74,6 +82,7 @@ COLUMNS = (
     ("speed RMS", "speed_rms", "m/s"),
     ("∫|τ·ν| dt", "energy", "J"),
     ("TV(τ)", "total_variation", "N, N m"),
+    ("in saturation", "saturation_s", "s"),
 )
 
 
@@ -117,6 +126,7 @@ class Benchmark:
     controllers: list[str]
     tasks: dict[str, Task]
     conditions: dict[str, dict[str, dict]]
+    actuated: frozenset = frozenset()  # the conditions through real actuators (over DDS)
 
 
 def _number(where: str, value, low: float, integer: bool = False):
@@ -185,6 +195,7 @@ def load_benchmark(file: Path, seeds: int | None = None) -> Benchmark:
             f"{where}: conditions: a mapping of condition names to {{plant: .., disturbance: ..}}"
         )
     conditions: dict[str, dict[str, dict]] = {}
+    actuated: set[str] = set()
     for name, spec in conditions_in.items():
         at = f"{where}: conditions.{name}"
         spec = {} if spec is None else spec
@@ -192,7 +203,14 @@ def load_benchmark(file: Path, seeds: int | None = None) -> Benchmark:
             raise BenchmarkError(f"{at}: must be a mapping with plant and/or disturbance")
         bad = sorted(set(spec) - CONDITION_KEYS)
         if bad:
-            raise BenchmarkError(f"{at}: unknown field(s) {', '.join(map(str, bad))} (plant, disturbance)")
+            raise BenchmarkError(
+                f"{at}: unknown field(s) {', '.join(map(str, bad))} (plant, disturbance, actuators)"
+            )
+        actuators = spec.pop("actuators", False) if isinstance(spec, dict) else False
+        if not isinstance(actuators, bool):
+            raise BenchmarkError(f"{at}.actuators: true or false, got {actuators!r}")
+        if actuators:
+            actuated.add(str(name))
         for key, section in spec.items():
             if not isinstance(section, dict):
                 raise BenchmarkError(f"{at}.{key}: must be a mapping of parameters")
@@ -200,7 +218,15 @@ def load_benchmark(file: Path, seeds: int | None = None) -> Benchmark:
             raise BenchmarkError(f"{at}.disturbance.seed: the seeds are the benchmark's (seed, seeds)")
         conditions[str(name)] = {k: dict(v) for k, v in spec.items()}
     bench = Benchmark(
-        Path(file), duration, n_seeds, first_seed, corridor, list(controllers), tasks, conditions
+        Path(file),
+        duration,
+        n_seeds,
+        first_seed,
+        corridor,
+        list(controllers),
+        tasks,
+        conditions,
+        frozenset(actuated),
     )
     if not combinations(bench):
         raise BenchmarkError(f"{where}: controllers: none of them does any of the tasks")
@@ -288,6 +314,14 @@ def scenario_of(bench: Benchmark, controller: str | None, task: str, condition: 
     plant["required_inputs"] = ["control", "disturbance"] if disturbed else ["control"]
     out = {"/**/plant": {"ros__parameters": plant}}
     section = controller_section(controller, t) if controller else t.scenario.parameters["controller"]
+    if condition in bench.actuated:
+        plant["control_input"], plant["actuator_file"] = "actuators", ""
+        if controller:
+            kind = "udwadia_kalaba" if controller == "udwadia_kalaba" else "baseline"
+            actuation = copy.deepcopy(ACTUATION[kind]) | {"dt": float(plant.get("dt", 0.01))}
+            if kind == "udwadia_kalaba" and "roll" not in section.get("constraints", {}).get("names", []):
+                actuation.pop("weights")
+            section = section | {"actuation": actuation}
     out["/**/controller"] = {"ros__parameters": section}
     if disturbed:
         out["/**/disturbance"] = {"ros__parameters": copy.deepcopy(cond["disturbance"])}
@@ -317,6 +351,8 @@ def plan(bench: Benchmark) -> list[list[dict]]:
     chunks: dict[tuple[str, str], list[dict]] = {}
     index = 0
     for controller, task, condition in combinations(bench):
+        if condition in bench.actuated:  # over DDS (actuated_jobs): the engine steps the ideal wrench
+            continue
         text = dump(scenario_of(bench, controller, task, condition))
         disturbed = "disturbance" in bench.conditions[condition]
         chunk = chunks.setdefault((controller, task), [])
@@ -356,6 +392,19 @@ def check(bench: Benchmark, chunks: list[list[dict]]) -> None:
             for c in chunks
             for t in reversed(c)
         }
+        for job in actuated_jobs(bench):  # the DDS runs' nodes too, built here the same way
+            key = (job["controller"], job["task"], job["condition"])
+            firsts.setdefault(
+                key,
+                {
+                    "labels": dict(zip(("controller", "task", "condition"), key, strict=True)),
+                    "scenario_text": dump(job["scenario"]),
+                    "overrides": {"plant": {}, "controller": {}}
+                    | (
+                        {"disturbance": {"seed": job["seed"]}} if "/**/disturbance" in job["scenario"] else {}
+                    ),
+                },
+            )
         for task in firsts.values():
             labels = task["labels"]
             try:
@@ -407,80 +456,125 @@ def run_dds(
     done: set[int] = frozenset(),
     write: bool = False,
 ) -> list[dict]:
-    """The stranger's controller on every task and condition over the DDS graph, scored from its bags.
+    """The stranger's controller on every task and ideal-wrench condition over the DDS graph, scored
+    from its bags.  Runs whose index is in done are skipped (--resume); write: each row a part."""
+    stem = Path(program[-1]).stem
+    label = f"node:{stem}"
+    jobs = [
+        {
+            "controller": label,
+            "label": f"{label} (over DDS)",
+            "task": task,
+            "condition": condition,
+            "seed": seed,
+            "scenario": scenario_of(bench, None, task, condition),
+            "programs": {name: program},
+            "folder": f"{stem}-{task}-{condition}-s{seed}",
+        }
+        for task in bench.tasks
+        for condition in bench.conditions
+        if condition not in bench.actuated
+        for seed in seeds_of(bench, condition)
+    ]
+    return _over_dds(bench, jobs, out, first_index, done, write)
 
-    Runs whose index is in done are skipped (--resume); write: each row a part as it is scored."""
+
+def actuated_jobs(bench: Benchmark) -> list[dict]:
+    """The shipped controllers' runs in the actuated conditions (over DDS: the engine has no actuators)."""
+    return [
+        {
+            "controller": controller,
+            "label": _label(controller),
+            "task": task,
+            "condition": condition,
+            "seed": seed,
+            "scenario": scenario_of(bench, controller, task, condition),
+            "programs": None,
+            "folder": f"{controller}-{task}-{condition}-s{seed}",
+        }
+        for controller, task, condition in combinations(bench)
+        if condition in bench.actuated
+        for seed in seeds_of(bench, condition)
+    ]
+
+
+def _over_dds(
+    bench: Benchmark, jobs: list[dict], out: Path, first_index: int, done: set[int], write: bool
+) -> list[dict]:
+    """Each job a run of the DDS graph (ship_bringup.runner), scored from its bag.  Through actuators
+    the energy and TV are of what the actuators delivered (the plant's actuators/wrench), and
+    saturation_s is the time with at least one actuator force variable at a bound of what it can
+    reach in the step (amplitude or rate: the allocation's own flag on control/actuation);
+    saturated_mean the mean number of such variables per step."""
     import shutil
 
     import numpy as np
 
-    from ship_analysis.analysis import read_bag
+    from ship_analysis.analysis import read_actuation, read_bag
     from ship_analysis.scoring import bag_arrays, score, track
     from ship_bringup.runner import run
     from ship_bringup.scenario import load_scenario
 
     from .execution import write_part
 
-    label = f"node:{Path(program[-1]).stem}"
-    rows, index = [], first_index
-    for task in bench.tasks:
-        for condition in bench.conditions:
-            for seed in seeds_of(bench, condition):
-                if index in done:
-                    index += 1
-                    continue
-                start = time.perf_counter()
-                folder = out / "dds" / f"{Path(program[-1]).stem}-{task}-{condition}-s{seed}"
-                if folder.exists():  # a run cut short before its row was written: run again
-                    shutil.rmtree(folder)
-                folder.parent.mkdir(parents=True, exist_ok=True)
-                scenario = scenario_of(bench, None, task, condition)
-                if "/**/disturbance" in scenario:
-                    scenario["/**/disturbance"]["ros__parameters"]["seed"] = seed
-                file = folder.parent / f"{folder.name}.yaml"
-                file.write_text(dump(scenario), encoding="utf-8")
-                row = {
-                    "index": index,
-                    "draw": index,
-                    "seed": seed,
-                    "controller": label,
-                    "label": f"{label} (over DDS)",
-                    "task": task,
-                    "condition": condition,
-                    "via": "dds",
-                }
-                index += 1
-                result = run(load_scenario(str(file)), folder, programs={name: program}, wall_timeout=600.0)
-                bag = folder / "bag"
-                try:
-                    data = read_bag(bag)
-                    odom_t, states = data.odom.t, data.odom.values
-                    w = data.wrenches.get("control/wrench")
-                    tau = bag_arrays(odom_t, w.t, w.values) if w is not None else np.zeros((len(odom_t), 6))
-                    scores = score(
-                        odom_t,
-                        states,
-                        tau,
-                        score_spec(bench, task),
-                        bench.corridor,
-                        duration_s=bench.duration,
-                    )
-                    row |= {f"score.{k}": v for k, v in scores.items()}
-                    row |= track(odom_t, states, score_spec(bench, task))
-                    row["status"] = "ok" if result.ok else "failed"
-                    row["reason"] = "; ".join(f"{n}: {why}" for n, why in result.failures.items())[:2000]
-                except Exception as exc:
-                    row |= {
-                        "status": "error",
-                        "reason": " ".join(str(exc).split())[:2000],
-                        "score.failed": True,
-                        "score.failure": "no bag",
-                    }
-                row["bag"] = str(bag)
-                row["wall_s"] = time.perf_counter() - start
-                if write:
-                    write_part(out, [row])
-                rows.append(row)
+    rows = []
+    for index, job in enumerate(jobs, start=first_index):
+        if index in done:
+            continue
+        start = time.perf_counter()
+        folder = out / "dds" / job["folder"]
+        if folder.exists():  # a run cut short before its row was written: run again
+            shutil.rmtree(folder)
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        scenario, seed, task = job["scenario"], job["seed"], job["task"]
+        if "/**/disturbance" in scenario:
+            scenario["/**/disturbance"]["ros__parameters"]["seed"] = seed
+        actuated = job["condition"] in bench.actuated
+        file = folder.parent / f"{folder.name}.yaml"
+        file.write_text(dump(scenario), encoding="utf-8")
+        row = {
+            "index": index,
+            "draw": index,
+            "seed": seed,
+            "controller": job["controller"],
+            "label": job["label"],
+            "task": task,
+            "condition": job["condition"] + (" (actuated)" if actuated else ""),
+            "via": "dds",
+        }
+        result = run(load_scenario(str(file)), folder, programs=job["programs"], wall_timeout=1800.0)
+        bag = folder / "bag"
+        try:
+            data = read_bag(bag)
+            odom_t, states = data.odom.t, data.odom.values
+            # through actuators: what they delivered (the plant's actuators/wrench), not the demand
+            w = data.wrenches.get("actuators/wrench" if actuated else "control/wrench")
+            tau = bag_arrays(odom_t, w.t, w.values) if w is not None else np.zeros((len(odom_t), 6))
+            scores = score(
+                odom_t, states, tau, score_spec(bench, task), bench.corridor, duration_s=bench.duration
+            )
+            if actuated:
+                t_a, saturated = read_actuation(bag)
+                # each step's command held until the next (the last: not at all), as energy counts it
+                held = saturated[:-1]
+                scores["saturation_s"] = float(np.sum(np.diff(t_a)[held > 0])) if t_a.size else float("nan")
+                scores["saturated_mean"] = float(held.mean()) if held.size else float("nan")
+            row |= {f"score.{k}": v for k, v in scores.items()}
+            row |= track(odom_t, states, score_spec(bench, task))
+            row["status"] = "ok" if result.ok else "failed"
+            row["reason"] = "; ".join(f"{n}: {why}" for n, why in result.failures.items())[:2000]
+        except Exception as exc:
+            row |= {
+                "status": "error",
+                "reason": " ".join(str(exc).split())[:2000],
+                "score.failed": True,
+                "score.failure": "no bag",
+            }
+        row["bag"] = str(bag)
+        row["wall_s"] = time.perf_counter() - start
+        if write:
+            write_part(out, [row])
+        rows.append(row)
     return rows
 
 
@@ -860,7 +954,20 @@ def main(args) -> int:
         for name, program in programs:
             print(f"ship-sim benchmark: {program[-1]} over DDS", file=sys.stderr, flush=True)
             run_dds(bench, name, program, out, runs, done, write=True)
-            runs += sum(len(seeds_of(bench, c)) for _ in bench.tasks for c in bench.conditions)
+            runs += sum(
+                len(seeds_of(bench, c))
+                for _ in bench.tasks
+                for c in bench.conditions
+                if c not in bench.actuated
+            )
+        jobs = actuated_jobs(bench)
+        if jobs:
+            print(
+                f"ship-sim benchmark: {len(jobs)} runs through the actuators over DDS",
+                file=sys.stderr,
+                flush=True,
+            )
+            _over_dds(bench, jobs, out, runs, done, write=True)
         rows = read_rows(out)
         write_rows(out, rows)
         (out / "table.md").write_text(table(rows), encoding="utf-8")
