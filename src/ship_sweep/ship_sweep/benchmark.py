@@ -623,18 +623,24 @@ def _fmt(mean: float, sd: float) -> str:
 
 
 def table(rows: list[dict]) -> str:
-    """Markdown: one line per task x condition x controller, mean ± sd over the seeds, best in bold."""
-    head = ["task", "condition", "controller", "via", "runs", "failed"] + [
-        f"{c} ({u})" for c, _, u in COLUMNS
+    """Markdown: one line per task x condition x controller, mean ± sd over the seeds, best in bold.
+    A column no row has (time in saturation, without an actuated condition) is left out."""
+    import numpy as np
+
+    shown = [
+        c
+        for c in COLUMNS
+        if any(np.isfinite(float(r[f"score.{c[1]}"])) for r in rows if r.get(f"score.{c[1]}") is not None)
     ]
+    head = ["task", "condition", "controller", "via", "runs", "failed"] + [f"{c} ({u})" for c, _, u in shown]
     lines = [
         "| " + " | ".join(head) + " |",
         "| " + " | ".join(["---"] * 4 + ["---:"] * (len(head) - 4)) + " |",
     ]
     for (task, condition), by_controller in _groups(rows).items():
-        stats = {c: {key: _stats(rs, key) for _, key, _ in COLUMNS} for c, rs in by_controller.items()}
+        stats = {c: {key: _stats(rs, key) for _, key, _ in shown} for c, rs in by_controller.items()}
         best = {}
-        for _, key, _ in COLUMNS:
+        for _, key, _ in shown:
             means = [s[key][0] for s in stats.values() if math.isfinite(s[key][0])]
             best[key] = min(means) if means and len(stats) > 1 else None
         for controller, rs in by_controller.items():
@@ -644,7 +650,7 @@ def table(rows: list[dict]) -> str:
                 f" (from {min(when):.3g} s)" if when and all(math.isfinite(w) for w in when) else ""
             )
             cells = [task, condition, _label(controller), rs[0].get("via", ""), str(len(rs)), failed_text]
-            for _, key, _ in COLUMNS:
+            for _, key, _ in shown:
                 mean, sd = stats[controller][key]
                 text = _fmt(mean, sd)
                 cells.append(f"**{text}**" if best[key] is not None and mean == best[key] else text)
@@ -666,7 +672,7 @@ def figures(rows: list[dict], bench: Benchmark, out: Path) -> list[Path]:
     written = []
     groups = _groups(rows)
     for task_name, task in bench.tasks.items():
-        conditions = [c for c in bench.conditions if (task_name, c) in groups]
+        conditions = [k for (t, k) in groups if t == task_name]  # as first seen: ideal, then actuated
         if not conditions:
             continue
         fig, axes = plt.subplots(1, len(conditions), figsize=(6 * len(conditions), 5), squeeze=False)
@@ -707,7 +713,7 @@ def figures(rows: list[dict], bench: Benchmark, out: Path) -> list[Path]:
         plt.close(fig)
         written.append(path)
     for task_name in bench.tasks:
-        conditions = [c for c in bench.conditions if (task_name, c) in groups]
+        conditions = [k for (t, k) in groups if t == task_name]  # as first seen: ideal, then actuated
         if not conditions:
             continue
         fig, axes = plt.subplots(1, len(conditions), figsize=(6 * len(conditions), 4), squeeze=False)
@@ -741,7 +747,7 @@ def figures(rows: list[dict], bench: Benchmark, out: Path) -> list[Path]:
     # the paper's Fig. 2 counterpart: yaw (heading) error against time, Udwadia-Kalaba against the
     # backstepping stand-in for [37], one panel per condition (the fig2 task's is Fig. 2's own case)
     for task_name, task in bench.tasks.items():
-        conditions = [c for c in bench.conditions if (task_name, c) in groups]
+        conditions = [k for (t, k) in groups if t == task_name]  # as first seen: ideal, then actuated
         pair = [
             c
             for c in ("udwadia_kalaba", "backstepping")
@@ -782,7 +788,7 @@ def figures(rows: list[dict], bench: Benchmark, out: Path) -> list[Path]:
         ("TV(τ)", "total_variation"),
     )
     for task_name in bench.tasks:
-        conditions = [c for c in bench.conditions if (task_name, c) in groups]
+        conditions = [k for (t, k) in groups if t == task_name]  # as first seen: ideal, then actuated
         if not conditions:
             continue
         controllers = list(dict.fromkeys(c for k in conditions for c in groups[(task_name, k)]))
