@@ -48,14 +48,15 @@ format: $(STAMP)
 
 # The graph's speed as a user measures it (ship-sim run from a shell, /clock counted outside,
 # the ping-pong in the same run, a py-spy profile per process); the performance report (one
-# table, every row measured in one run); the switching study;
-# the sweep engine; the allocation solvers side by side.
+# table, every row measured in one run); the switching study; the sweep engine; the
+# allocation solvers side by side; the baseline laws in the engine (docs/benchmark.md).
 bench: $(STAMP)
 	$(PY) bench/graph_as_user.py --profile
 	$(PY) bench/report.py
 	$(PY) bench/switching_forms.py
 	$(PY) bench/bench_sweep.py
 	$(PY) bench/bench_allocation.py
+	$(PY) bench/bench_baselines.py
 
 # The ROS way: build the packages with colcon and run their tests with colcon test, inside
 # the venv so it finds rclpy (docker/Dockerfile runs the same scripts on ros:jazzy).

@@ -12,12 +12,19 @@ ship_analysis.scoring.score, from the batch state or from the bag.
 
 Writes DIR/rows.parquet (one row per run), DIR/table.md (mean +- sd over the seeds per
 controller x task x condition, the best of each column in bold, failures counted) and
-DIR/figures/ (tracks per task, metric bars with the seeds' spread).
+DIR/figures/ (tracks per task, errors against time, metric bars with the seeds' spread, and the
+yaw error of Udwadia-Kalaba against the backstepping stand-in for [37]: the paper's Fig. 2).
+As they complete, each batch's rows (and each DDS run's) are written as DIR/results/part-*.parquet
+(ship_sweep.execution.write_part: complete or absent), so `ship-sim benchmark DIR --resume` keeps
+the rows done and runs the rest (DIR/benchmark.json: the file, its text, --seeds and --node; the
+sweep's flock on DIR/.sweep.lock: one process writes DIR).
 """
 
 from __future__ import annotations
 
+import argparse
 import copy
+import json
 import math
 import os
 import sys
@@ -51,7 +58,15 @@ PAPER_COMPENSATION = {
     "epsilon": 0.01,
 }
 KEYS = {"duration", "seeds", "seed", "corridor", "controllers", "tasks", "conditions"}
-CONDITION_KEYS = {"plant", "disturbance"}
+CONDITION_KEYS = {"plant", "disturbance", "actuators"}
+# actuators: true: the plant's control_input actuators (the catamaran's set); each controller
+# allocates its force to them (Udwadia-Kalaba: actuation.mode constraints, roll last, as
+# river_bend_actuated; a baseline: mode generalised).  The engine steps the ideal wrench only,
+# so these runs go over the DDS graph (ship_bringup.runner), scored from their bags.
+ACTUATION = {
+    "udwadia_kalaba": {"mode": "constraints", "actuator_file": "", "weights": {"roll": 0.01}},
+    "baseline": {"mode": "generalised", "actuator_file": ""},
+}
 MAX_SEED = 2**63 - 1
 # (column of the table, score key, unit)
 COLUMNS = (
@@ -67,6 +82,7 @@ COLUMNS = (
     ("speed RMS", "speed_rms", "m/s"),
     ("∫|τ·ν| dt", "energy", "J"),
     ("TV(τ)", "total_variation", "N, N m"),
+    ("in saturation", "saturation_s", "s"),
 )
 
 
@@ -110,6 +126,7 @@ class Benchmark:
     controllers: list[str]
     tasks: dict[str, Task]
     conditions: dict[str, dict[str, dict]]
+    actuated: frozenset = frozenset()  # the conditions through real actuators (over DDS)
 
 
 def _number(where: str, value, low: float, integer: bool = False):
@@ -178,6 +195,7 @@ def load_benchmark(file: Path, seeds: int | None = None) -> Benchmark:
             f"{where}: conditions: a mapping of condition names to {{plant: .., disturbance: ..}}"
         )
     conditions: dict[str, dict[str, dict]] = {}
+    actuated: set[str] = set()
     for name, spec in conditions_in.items():
         at = f"{where}: conditions.{name}"
         spec = {} if spec is None else spec
@@ -185,7 +203,14 @@ def load_benchmark(file: Path, seeds: int | None = None) -> Benchmark:
             raise BenchmarkError(f"{at}: must be a mapping with plant and/or disturbance")
         bad = sorted(set(spec) - CONDITION_KEYS)
         if bad:
-            raise BenchmarkError(f"{at}: unknown field(s) {', '.join(map(str, bad))} (plant, disturbance)")
+            raise BenchmarkError(
+                f"{at}: unknown field(s) {', '.join(map(str, bad))} (plant, disturbance, actuators)"
+            )
+        actuators = spec.pop("actuators", False) if isinstance(spec, dict) else False
+        if not isinstance(actuators, bool):
+            raise BenchmarkError(f"{at}.actuators: true or false, got {actuators!r}")
+        if actuators:
+            actuated.add(str(name))
         for key, section in spec.items():
             if not isinstance(section, dict):
                 raise BenchmarkError(f"{at}.{key}: must be a mapping of parameters")
@@ -193,7 +218,15 @@ def load_benchmark(file: Path, seeds: int | None = None) -> Benchmark:
             raise BenchmarkError(f"{at}.disturbance.seed: the seeds are the benchmark's (seed, seeds)")
         conditions[str(name)] = {k: dict(v) for k, v in spec.items()}
     bench = Benchmark(
-        Path(file), duration, n_seeds, first_seed, corridor, list(controllers), tasks, conditions
+        Path(file),
+        duration,
+        n_seeds,
+        first_seed,
+        corridor,
+        list(controllers),
+        tasks,
+        conditions,
+        frozenset(actuated),
     )
     if not combinations(bench):
         raise BenchmarkError(f"{where}: controllers: none of them does any of the tasks")
@@ -281,6 +314,14 @@ def scenario_of(bench: Benchmark, controller: str | None, task: str, condition: 
     plant["required_inputs"] = ["control", "disturbance"] if disturbed else ["control"]
     out = {"/**/plant": {"ros__parameters": plant}}
     section = controller_section(controller, t) if controller else t.scenario.parameters["controller"]
+    if condition in bench.actuated:
+        plant["control_input"], plant["actuator_file"] = "actuators", ""
+        if controller:
+            kind = "udwadia_kalaba" if controller == "udwadia_kalaba" else "baseline"
+            actuation = copy.deepcopy(ACTUATION[kind]) | {"dt": float(plant.get("dt", 0.01))}
+            if kind == "udwadia_kalaba" and "roll" not in section.get("constraints", {}).get("names", []):
+                actuation.pop("weights")
+            section = section | {"actuation": actuation}
     out["/**/controller"] = {"ros__parameters": section}
     if disturbed:
         out["/**/disturbance"] = {"ros__parameters": copy.deepcopy(cond["disturbance"])}
@@ -305,12 +346,16 @@ def score_spec(bench: Benchmark, task: str) -> dict:
 
 
 def plan(bench: Benchmark) -> list[list[dict]]:
-    """The engine's tasks, one chunk per controller x task x condition (its seeds stepped together)."""
-    chunks, index = [], 0
+    """The engine's tasks, one chunk per controller x task: every condition's seeds stepped together
+    (one batch, one law of N ships: a batch gives each run what it gives alone, tested)."""
+    chunks: dict[tuple[str, str], list[dict]] = {}
+    index = 0
     for controller, task, condition in combinations(bench):
+        if condition in bench.actuated:  # over DDS (actuated_jobs): the engine steps the ideal wrench
+            continue
         text = dump(scenario_of(bench, controller, task, condition))
         disturbed = "disturbance" in bench.conditions[condition]
-        chunk = []
+        chunk = chunks.setdefault((controller, task), [])
         for seed in seeds_of(bench, condition):
             overrides = {"plant": {}, "controller": {}} | (
                 {"disturbance": {"seed": seed}} if disturbed else {}
@@ -334,8 +379,7 @@ def plan(bench: Benchmark) -> list[list[dict]]:
                 }
             )
             index += 1
-        chunks.append(chunk)
-    return chunks
+    return list(chunks.values())
 
 
 def check(bench: Benchmark, chunks: list[list[dict]]) -> None:
@@ -343,8 +387,25 @@ def check(bench: Benchmark, chunks: list[list[dict]]) -> None:
     from .engine import build_task, building
 
     with building():
-        for chunk in chunks:
-            task = chunk[0]
+        firsts = {
+            (t["labels"]["controller"], t["labels"]["task"], t["labels"]["condition"]): t
+            for c in chunks
+            for t in reversed(c)
+        }
+        for job in actuated_jobs(bench):  # the DDS runs' nodes too, built here the same way
+            key = (job["controller"], job["task"], job["condition"])
+            firsts.setdefault(
+                key,
+                {
+                    "labels": dict(zip(("controller", "task", "condition"), key, strict=True)),
+                    "scenario_text": dump(job["scenario"]),
+                    "overrides": {"plant": {}, "controller": {}}
+                    | (
+                        {"disturbance": {"seed": job["seed"]}} if "/**/disturbance" in job["scenario"] else {}
+                    ),
+                },
+            )
+        for task in firsts.values():
             labels = task["labels"]
             try:
                 build_task(task)
@@ -359,18 +420,26 @@ def check(bench: Benchmark, chunks: list[list[dict]]) -> None:
 # ---- running -----------------------------------------------------------------------------
 
 
-def run_in_process(chunks: list[list[dict]], scheduler: str | None, workers: int) -> list[dict]:
+def run_in_process(
+    chunks: list[list[dict]], scheduler: str | None, workers: int, out: Path | None = None
+) -> list[dict]:
+    """The chunks on Dask; with out, each chunk's rows written as a part (DIR/results) as it completes."""
     from distributed import as_completed
 
-    from .execution import _client, run_tasks
+    from .execution import _client, run_tasks, write_part
 
+    if not chunks:
+        return []
     client, cluster = _client(scheduler, workers)
     parent = None if scheduler else os.getpid()
     rows: list[dict] = []
     try:
         futures = [client.submit(run_tasks, chunk, parent, True, pure=False) for chunk in chunks]
         for future in as_completed(futures):
-            rows += future.result()
+            done = future.result()
+            if out is not None:
+                write_part(out, done)
+            rows += done
     finally:
         client.close()
         if cluster is not None:
@@ -378,68 +447,134 @@ def run_in_process(chunks: list[list[dict]], scheduler: str | None, workers: int
     return rows
 
 
-def run_dds(bench: Benchmark, name: str, program: list[str], out: Path, first_index: int) -> list[dict]:
-    """The stranger's controller on every task and condition over the DDS graph, scored from its bags."""
+def run_dds(
+    bench: Benchmark,
+    name: str,
+    program: list[str],
+    out: Path,
+    first_index: int,
+    done: set[int] = frozenset(),
+    write: bool = False,
+) -> list[dict]:
+    """The stranger's controller on every task and ideal-wrench condition over the DDS graph, scored
+    from its bags.  Runs whose index is in done are skipped (--resume); write: each row a part."""
+    stem = Path(program[-1]).stem
+    label = f"node:{stem}"
+    jobs = [
+        {
+            "controller": label,
+            "label": f"{label} (over DDS)",
+            "task": task,
+            "condition": condition,
+            "seed": seed,
+            "scenario": scenario_of(bench, None, task, condition),
+            "programs": {name: program},
+            "folder": f"{stem}-{task}-{condition}-s{seed}",
+        }
+        for task in bench.tasks
+        for condition in bench.conditions
+        if condition not in bench.actuated
+        for seed in seeds_of(bench, condition)
+    ]
+    return _over_dds(bench, jobs, out, first_index, done, write)
+
+
+def actuated_jobs(bench: Benchmark) -> list[dict]:
+    """The shipped controllers' runs in the actuated conditions (over DDS: the engine has no actuators)."""
+    return [
+        {
+            "controller": controller,
+            "label": _label(controller),
+            "task": task,
+            "condition": condition,
+            "seed": seed,
+            "scenario": scenario_of(bench, controller, task, condition),
+            "programs": None,
+            "folder": f"{controller}-{task}-{condition}-s{seed}",
+        }
+        for controller, task, condition in combinations(bench)
+        if condition in bench.actuated
+        for seed in seeds_of(bench, condition)
+    ]
+
+
+def _over_dds(
+    bench: Benchmark, jobs: list[dict], out: Path, first_index: int, done: set[int], write: bool
+) -> list[dict]:
+    """Each job a run of the DDS graph (ship_bringup.runner), scored from its bag.  Through actuators
+    the energy and TV are of what the actuators delivered (the plant's actuators/wrench), and
+    saturation_s is the time with at least one actuator force variable at a bound of what it can
+    reach in the step (amplitude or rate: the allocation's own flag on control/actuation);
+    saturated_mean the mean number of such variables per step."""
+    import shutil
+
     import numpy as np
 
-    from ship_analysis.analysis import read_bag
+    from ship_analysis.analysis import read_actuation, read_bag
     from ship_analysis.scoring import bag_arrays, score, track
     from ship_bringup.runner import run
     from ship_bringup.scenario import load_scenario
 
-    label = f"node:{Path(program[-1]).stem}"
-    rows, index = [], first_index
-    for task in bench.tasks:
-        for condition in bench.conditions:
-            for seed in seeds_of(bench, condition):
-                start = time.perf_counter()
-                folder = out / "dds" / f"{Path(program[-1]).stem}-{task}-{condition}-s{seed}"
-                folder.parent.mkdir(parents=True, exist_ok=True)
-                scenario = scenario_of(bench, None, task, condition)
-                if "/**/disturbance" in scenario:
-                    scenario["/**/disturbance"]["ros__parameters"]["seed"] = seed
-                file = folder.parent / f"{folder.name}.yaml"
-                file.write_text(dump(scenario), encoding="utf-8")
-                row = {
-                    "index": index,
-                    "draw": index,
-                    "seed": seed,
-                    "controller": label,
-                    "label": f"{label} (over DDS)",
-                    "task": task,
-                    "condition": condition,
-                    "via": "dds",
-                }
-                index += 1
-                result = run(load_scenario(str(file)), folder, programs={name: program}, wall_timeout=600.0)
-                bag = folder / "bag"
-                try:
-                    data = read_bag(bag)
-                    odom_t, states = data.odom.t, data.odom.values
-                    w = data.wrenches.get("control/wrench")
-                    tau = bag_arrays(odom_t, w.t, w.values) if w is not None else np.zeros((len(odom_t), 6))
-                    scores = score(
-                        odom_t,
-                        states,
-                        tau,
-                        score_spec(bench, task),
-                        bench.corridor,
-                        duration_s=bench.duration,
-                    )
-                    row |= {f"score.{k}": v for k, v in scores.items()}
-                    row |= track(odom_t, states, score_spec(bench, task))
-                    row["status"] = "ok" if result.ok else "failed"
-                    row["reason"] = "; ".join(f"{n}: {why}" for n, why in result.failures.items())[:2000]
-                except Exception as exc:
-                    row |= {
-                        "status": "error",
-                        "reason": " ".join(str(exc).split())[:2000],
-                        "score.failed": True,
-                        "score.failure": "no bag",
-                    }
-                row["bag"] = str(bag)
-                row["wall_s"] = time.perf_counter() - start
-                rows.append(row)
+    from .execution import write_part
+
+    rows = []
+    for index, job in enumerate(jobs, start=first_index):
+        if index in done:
+            continue
+        start = time.perf_counter()
+        folder = out / "dds" / job["folder"]
+        if folder.exists():  # a run cut short before its row was written: run again
+            shutil.rmtree(folder)
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        scenario, seed, task = job["scenario"], job["seed"], job["task"]
+        if "/**/disturbance" in scenario:
+            scenario["/**/disturbance"]["ros__parameters"]["seed"] = seed
+        actuated = job["condition"] in bench.actuated
+        file = folder.parent / f"{folder.name}.yaml"
+        file.write_text(dump(scenario), encoding="utf-8")
+        row = {
+            "index": index,
+            "draw": index,
+            "seed": seed,
+            "controller": job["controller"],
+            "label": job["label"],
+            "task": task,
+            "condition": job["condition"] + (" (actuated)" if actuated else ""),
+            "via": "dds",
+        }
+        result = run(load_scenario(str(file)), folder, programs=job["programs"], wall_timeout=1800.0)
+        bag = folder / "bag"
+        try:
+            data = read_bag(bag)
+            odom_t, states = data.odom.t, data.odom.values
+            # through actuators: what they delivered (the plant's actuators/wrench), not the demand
+            w = data.wrenches.get("actuators/wrench" if actuated else "control/wrench")
+            tau = bag_arrays(odom_t, w.t, w.values) if w is not None else np.zeros((len(odom_t), 6))
+            scores = score(
+                odom_t, states, tau, score_spec(bench, task), bench.corridor, duration_s=bench.duration
+            )
+            if actuated:
+                t_a, saturated = read_actuation(bag)
+                # each step's command held until the next (the last: not at all), as energy counts it
+                held = saturated[:-1]
+                scores["saturation_s"] = float(np.sum(np.diff(t_a)[held > 0])) if t_a.size else float("nan")
+                scores["saturated_mean"] = float(held.mean()) if held.size else float("nan")
+            row |= {f"score.{k}": v for k, v in scores.items()}
+            row |= track(odom_t, states, score_spec(bench, task))
+            row["status"] = "ok" if result.ok else "failed"
+            row["reason"] = "; ".join(f"{n}: {why}" for n, why in result.failures.items())[:2000]
+        except Exception as exc:
+            row |= {
+                "status": "error",
+                "reason": " ".join(str(exc).split())[:2000],
+                "score.failed": True,
+                "score.failure": "no bag",
+            }
+        row["bag"] = str(bag)
+        row["wall_s"] = time.perf_counter() - start
+        if write:
+            write_part(out, [row])
+        rows.append(row)
     return rows
 
 
@@ -488,18 +623,24 @@ def _fmt(mean: float, sd: float) -> str:
 
 
 def table(rows: list[dict]) -> str:
-    """Markdown: one line per task x condition x controller, mean ± sd over the seeds, best in bold."""
-    head = ["task", "condition", "controller", "via", "runs", "failed"] + [
-        f"{c} ({u})" for c, _, u in COLUMNS
+    """Markdown: one line per task x condition x controller, mean ± sd over the seeds, best in bold.
+    A column no row has (time in saturation, without an actuated condition) is left out."""
+    import numpy as np
+
+    shown = [
+        c
+        for c in COLUMNS
+        if any(np.isfinite(float(r[f"score.{c[1]}"])) for r in rows if r.get(f"score.{c[1]}") is not None)
     ]
+    head = ["task", "condition", "controller", "via", "runs", "failed"] + [f"{c} ({u})" for c, _, u in shown]
     lines = [
         "| " + " | ".join(head) + " |",
         "| " + " | ".join(["---"] * 4 + ["---:"] * (len(head) - 4)) + " |",
     ]
     for (task, condition), by_controller in _groups(rows).items():
-        stats = {c: {key: _stats(rs, key) for _, key, _ in COLUMNS} for c, rs in by_controller.items()}
+        stats = {c: {key: _stats(rs, key) for _, key, _ in shown} for c, rs in by_controller.items()}
         best = {}
-        for _, key, _ in COLUMNS:
+        for _, key, _ in shown:
             means = [s[key][0] for s in stats.values() if math.isfinite(s[key][0])]
             best[key] = min(means) if means and len(stats) > 1 else None
         for controller, rs in by_controller.items():
@@ -509,7 +650,7 @@ def table(rows: list[dict]) -> str:
                 f" (from {min(when):.3g} s)" if when and all(math.isfinite(w) for w in when) else ""
             )
             cells = [task, condition, _label(controller), rs[0].get("via", ""), str(len(rs)), failed_text]
-            for _, key, _ in COLUMNS:
+            for _, key, _ in shown:
                 mean, sd = stats[controller][key]
                 text = _fmt(mean, sd)
                 cells.append(f"**{text}**" if best[key] is not None and mean == best[key] else text)
@@ -531,7 +672,7 @@ def figures(rows: list[dict], bench: Benchmark, out: Path) -> list[Path]:
     written = []
     groups = _groups(rows)
     for task_name, task in bench.tasks.items():
-        conditions = [c for c in bench.conditions if (task_name, c) in groups]
+        conditions = [k for (t, k) in groups if t == task_name]  # as first seen: ideal, then actuated
         if not conditions:
             continue
         fig, axes = plt.subplots(1, len(conditions), figsize=(6 * len(conditions), 5), squeeze=False)
@@ -572,7 +713,7 @@ def figures(rows: list[dict], bench: Benchmark, out: Path) -> list[Path]:
         plt.close(fig)
         written.append(path)
     for task_name in bench.tasks:
-        conditions = [c for c in bench.conditions if (task_name, c) in groups]
+        conditions = [k for (t, k) in groups if t == task_name]  # as first seen: ideal, then actuated
         if not conditions:
             continue
         fig, axes = plt.subplots(1, len(conditions), figsize=(6 * len(conditions), 4), squeeze=False)
@@ -603,6 +744,43 @@ def figures(rows: list[dict], bench: Benchmark, out: Path) -> list[Path]:
         fig.savefig(path, dpi=110)
         plt.close(fig)
         written.append(path)
+    # the paper's Fig. 2 counterpart: yaw (heading) error against time, Udwadia-Kalaba against the
+    # backstepping stand-in for [37], one panel per condition (the fig2 task's is Fig. 2's own case)
+    for task_name, task in bench.tasks.items():
+        conditions = [k for (t, k) in groups if t == task_name]  # as first seen: ideal, then actuated
+        pair = [
+            c
+            for c in ("udwadia_kalaba", "backstepping")
+            if any(c in groups[(task_name, k)] for k in conditions)
+        ]
+        if not task.path or not conditions or len(pair) < 2:
+            continue
+        fig, axes = plt.subplots(1, len(conditions), figsize=(6 * len(conditions), 4), squeeze=False)
+        for ax, condition in zip(axes[0], conditions, strict=True):
+            for controller in pair:
+                color = None
+                for j, r in enumerate(groups[(task_name, condition)].get(controller, [])):
+                    if r.get("track.heading_error") is None:
+                        continue
+                    e = np.abs(np.array(r["track.heading_error"], dtype=float))
+                    (line,) = ax.semilogy(
+                        r["track.t"],
+                        np.maximum(e, 1e-16),
+                        lw=0.8,
+                        alpha=0.9 if j == 0 else 0.35,
+                        color=color,
+                        label=_label(controller) if j == 0 else None,
+                    )
+                    color = line.get_color()
+            ax.set_title(f"{task_name}, {condition}: yaw error (all seeds; 1e-16: zero)", fontsize=9)
+            ax.set_xlabel("t (s)")
+            ax.set_ylabel("|ψ − ψ_path| (rad)")
+            ax.legend(fontsize=7)
+        fig.tight_layout()
+        path = folder / f"yaw-{task_name}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
     shown = (
         ("cross-track RMS (m)", "cross_track_rms"),
         ("late cross-track max (m)", "cross_track_late_max"),
@@ -610,7 +788,7 @@ def figures(rows: list[dict], bench: Benchmark, out: Path) -> list[Path]:
         ("TV(τ)", "total_variation"),
     )
     for task_name in bench.tasks:
-        conditions = [c for c in bench.conditions if (task_name, c) in groups]
+        conditions = [k for (t, k) in groups if t == task_name]  # as first seen: ideal, then actuated
         if not conditions:
             continue
         controllers = list(dict.fromkeys(c for k in conditions for c in groups[(task_name, k)]))
@@ -653,10 +831,17 @@ def add_parser(sub) -> None:
         "benchmark",
         help="controllers x tasks x conditions x seeds on the same ship: rows, table.md, figures",
         description="ship-sim benchmark BENCH.yaml --out DIR [--seeds N] [--scheduler ADDR] "
-        "[--node controller=PROGRAM]",
+        "[--node controller=PROGRAM]; ship-sim benchmark DIR --resume",
     )
-    p.add_argument("file", type=Path, help="a benchmark file (benchmarks/controllers.yaml)")
-    p.add_argument("--out", type=Path, required=True, help="output folder, new or empty")
+    p.add_argument(
+        "file", type=Path, help="a benchmark file (benchmarks/controllers.yaml); with --resume: its --out"
+    )
+    p.add_argument("--out", type=Path, help="output folder, new or empty")
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="ship-sim benchmark DIR --resume: keep the rows DIR has, run the rest, write the table",
+    )
     p.add_argument(
         "--seeds", type=int, help="disturbance seeds per condition with a disturbance (default: the file's)"
     )
@@ -674,12 +859,48 @@ def add_parser(sub) -> None:
     )
 
 
+SAVED = "benchmark.json"  # DIR/benchmark.json: what --resume needs (the file, its text, --seeds, --node)
+
+
+def _resumed(args) -> tuple[Path, argparse.Namespace]:
+    """(DIR, the run's own arguments) of `ship-sim benchmark DIR --resume`, from DIR/benchmark.json."""
+    out = args.file
+    if args.out is not None and args.out.resolve() != out.resolve():
+        raise BenchmarkError(
+            f"--resume: give the folder alone (ship-sim benchmark DIR --resume), not --out {args.out}"
+        )
+    if args.node or args.seeds is not None:
+        raise BenchmarkError("--resume: --seeds and --node are the run's own (DIR/benchmark.json)")
+    try:
+        saved = json.loads((out / SAVED).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        raise BenchmarkError(f"--resume: {out} holds no benchmark ({SAVED} missing or unreadable)") from None
+    file = Path(saved["file"])
+    try:
+        text = file.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise BenchmarkError(f"--resume: the benchmark file {file}: {exc.strerror}") from None
+    if text != saved["text"]:
+        raise BenchmarkError(f"--resume: {file} changed since {out} was started; start a new --out")
+    return out, argparse.Namespace(
+        **{**vars(args), "file": file, "out": out, "seeds": saved["seeds"], "node": saved["node"]}
+    )
+
+
 def main(args) -> int:
     """Exit 0 done, 2 a bad benchmark file or option (nothing run)."""
     from ship_bringup.runner import RunError, check_program, node_program
 
+    from .execution import Claim, SweepError, read_rows
+
     start = time.perf_counter()
+    claim = None
+    args = argparse.Namespace(**({"resume": False} | vars(args)))
     try:
+        if args.resume:
+            _, args = _resumed(args)
+        elif args.out is None:
+            raise BenchmarkError("--out: required (a new or empty folder)")
         programs = []
         for spec in args.node:
             try:
@@ -694,8 +915,8 @@ def main(args) -> int:
             programs.append((name, program))
         if args.workers < 1:
             raise BenchmarkError("--workers: must be >= 1")
-        if args.out.exists() and (not args.out.is_dir() or any(args.out.iterdir())):
-            raise BenchmarkError(f"--out {args.out}: exists and is not an empty folder")
+        if not args.resume and args.out.exists() and (not args.out.is_dir() or any(args.out.iterdir())):
+            raise BenchmarkError(f"--out {args.out}: exists and is not an empty folder (--resume?)")
         bench = load_benchmark(args.file, args.seeds)
         chunks = plan(bench)
         check(bench, chunks)
@@ -703,31 +924,66 @@ def main(args) -> int:
             from .execution import connect
 
             connect(args.scheduler).close()
+        claim = Claim(args.out, new=not args.resume)  # the sweep's flock: one process writes DIR
     except BenchmarkError as exc:
         print(f"ship-sim benchmark: {exc}", file=sys.stderr)
+        return 2
+    except SweepError as exc:
+        print(f"ship-sim benchmark: {exc}".replace("another sweep", "another benchmark"), file=sys.stderr)
         return 2
     except Exception as exc:  # connect's SweepError and the like: one line
         print(f"ship-sim benchmark: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
-    args.out.mkdir(parents=True, exist_ok=True)
-    runs = sum(len(c) for c in chunks)
-    print(
-        f"ship-sim benchmark: {runs} runs in-process on Dask ({len(chunks)} controller x task x condition)",
-        file=sys.stderr,
-        flush=True,
-    )
-    rows = run_in_process(chunks, args.scheduler, args.workers)
-    for name, program in programs:
-        print(f"ship-sim benchmark: {program[-1]} over DDS", file=sys.stderr, flush=True)
-        rows += run_dds(bench, name, program, args.out, len(rows))
-    rows.sort(key=lambda r: r["index"])
-    write_rows(args.out, rows)
-    (args.out / "table.md").write_text(table(rows), encoding="utf-8")
-    figures(rows, bench, args.out)
+    try:
+        out = args.out
+        if not args.resume:
+            saved = {
+                "file": str(Path(args.file).resolve()),
+                "text": Path(args.file).read_text(encoding="utf-8"),
+                "seeds": args.seeds,
+                "node": list(args.node),
+            }
+            (out / SAVED).write_text(json.dumps(saved, indent=1), encoding="utf-8")
+        for tmp in (out / "results").glob(".part-*.tmp") if (out / "results").exists() else []:
+            tmp.unlink()  # a part a kill left half written is no result
+        done = {r["index"] for r in read_rows(out)}
+        todo = [[t for t in chunk if t["index"] not in done] for chunk in chunks]
+        todo = [chunk for chunk in todo if chunk]
+        runs = sum(len(c) for c in chunks)
+        print(
+            f"ship-sim benchmark: {sum(len(c) for c in todo)} of {runs} runs in-process on Dask "
+            f"({len(todo)} controller x task batches)" + (f"; {len(done)} rows kept" if args.resume else ""),
+            file=sys.stderr,
+            flush=True,
+        )
+        run_in_process(todo, args.scheduler, args.workers, out)
+        for name, program in programs:
+            print(f"ship-sim benchmark: {program[-1]} over DDS", file=sys.stderr, flush=True)
+            run_dds(bench, name, program, out, runs, done, write=True)
+            runs += sum(
+                len(seeds_of(bench, c))
+                for _ in bench.tasks
+                for c in bench.conditions
+                if c not in bench.actuated
+            )
+        jobs = actuated_jobs(bench)
+        if jobs:
+            print(
+                f"ship-sim benchmark: {len(jobs)} runs through the actuators over DDS",
+                file=sys.stderr,
+                flush=True,
+            )
+            _over_dds(bench, jobs, out, runs, done, write=True)
+        rows = read_rows(out)
+        write_rows(out, rows)
+        (out / "table.md").write_text(table(rows), encoding="utf-8")
+        figures(rows, bench, out)
+    finally:
+        claim.release()
     failed = sum(bool(r.get("score.failed")) or r.get("status") == "error" for r in rows)
     print(
-        f"ship-sim benchmark: {len(rows)} runs, {failed} failed; {args.out / 'table.md'}, "
-        f"{args.out / 'rows.parquet'}, figures in {args.out / 'figures'}; "
+        f"ship-sim benchmark: {len(rows)} runs, {failed} failed; {out / 'table.md'}, "
+        f"{out / 'rows.parquet'}, figures in {out / 'figures'}; "
         f"{time.perf_counter() - start:.1f} s wall"
     )
     return 0
