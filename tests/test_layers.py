@@ -18,7 +18,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "pyproject.toml"
 LINT_IMPORTS = Path(sys.executable).with_name("lint-imports")
-CORE_PACKAGES = ("ship_plant", "ship_controller", "ship_disturbance")
+CORE_PACKAGES = ("ship_plant", "ship_controller", "ship_disturbance", "ship_sensors")
 
 
 def lint(sources: Path | None = None) -> subprocess.CompletedProcess:

@@ -34,6 +34,7 @@ THIRD_PARTY = {
     "hypothesis": "python3-hypothesis",
     "rosbags": "python3-rosbags-pip",
     "setproctitle": "python3-setproctitle",
+    "pymap3d": "python3-pymap3d",  # the sensors' geodesy (ship_sensors.geodesy)
     "mcap": None,
     # the sweep (ship_sweep.execution): no key in that copy of python.yaml for any of them
     # (no python3-dask, python3-distributed nor python3-pyarrow, nor a -pip key)
@@ -117,7 +118,7 @@ def check(package: str, files: list[Path], allowed_tags: set[str]) -> list[str]:
 def test_every_package_is_checked():
     assert PACKAGES == sorted(
         ["ship_graph", "ship_plant", "ship_controller", "ship_disturbance", "ship_recorder"]
-        + ["ship_analysis", "ship_sweep", "ship_bringup"]
+        + ["ship_sensors", "ship_analysis", "ship_sweep", "ship_bringup"]
     )
 
 

@@ -1,0 +1,1 @@
+"""Sensors (GNSS, IMU, compass) of the ship and the estimator over them."""
