@@ -22,7 +22,7 @@ FROM ros:jazzy
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       python3-numpy python3-numba python3-scipy python3-sympy python3-matplotlib python3-yaml \
-      python3-setproctitle \
+      python3-setproctitle python3-pymap3d \
       python3-pip python3-pytest python3-hypothesis \
  && rm -rf /var/lib/apt/lists/* \
  && pip3 install --no-cache-dir --break-system-packages rosbags==0.11.9 mcap==1.6.0 daqp==0.11.0 \

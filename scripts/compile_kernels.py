@@ -51,6 +51,9 @@ def warm_kernels() -> None:
 def main() -> None:
     start = time.monotonic()
     warm_kernels()
+    from ship_sensors.ekf_kernel import warm_up  # the estimator's filter
+
+    warm_up()
     print(f"kernels compiled or loaded in {time.monotonic() - start:.1f} s")
 
 

@@ -28,6 +28,8 @@ NODE_MODULES = {
     "controller": "ship_controller.controller_node",
     "disturbance": "ship_disturbance.disturbance_node",
     "recorder": "ship_recorder.recorder_node",
+    "sensors": "ship_sensors.sensor_node",
+    "estimator": "ship_sensors.estimator_node",
 }
 # A scenario whose controller section has a `baseline` group runs the baseline controller node
 # (ship_controller.baseline_controller_node: los_pid, los_ismc, backstepping, dp_pid) as its

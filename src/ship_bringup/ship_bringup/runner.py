@@ -55,11 +55,12 @@ class RunResult:
 
 
 # Start order: observers and clients before the plant, so the plant finds them connected.
-START_ORDER = ("recorder", "disturbance", "controller", "plant")
-STOP_ORDER = ("plant", "controller", "disturbance", "recorder")
+START_ORDER = ("recorder", "disturbance", "sensors", "estimator", "controller", "plant")
+STOP_ORDER = ("plant", "controller", "estimator", "sensors", "disturbance", "recorder")
 # Stopped together, in these groups one after the other: the plant; its clients (they do not
 # hear each other); the recorder, once everything it records has exited (and was acknowledged).
-STOP_GROUPS = (("plant",), ("controller", "disturbance"), ("recorder",))
+# The sensors and the estimator stop with the clients.
+STOP_GROUPS = (("plant",), ("controller", "disturbance", "sensors", "estimator"), ("recorder",))
 CONTAINER = "container"  # the process name of the composed nodes (--compose)
 # Signals that stop a run as SIGINT does: what `timeout`, systemd, docker stop and a closed
 # terminal send.
@@ -111,7 +112,7 @@ def run(
         overrides["plant"]["time_mode"] = "realtime"
     if "recorder" in scenario.nodes:
         overrides["recorder"]["output_dir"] = str(out_dir / "bag")
-        clients = [n for n in scenario.nodes if n in ("controller", "disturbance")]
+        clients = [n for n in scenario.nodes if n in ("controller", "disturbance", "sensors", "estimator")]
         if clients:
             overrides["recorder"]["clients"] = clients
         # the recorder draws the path and the hull the controller and the plant use (ship_recorder.frames)
@@ -130,6 +131,7 @@ def run(
                 overrides["recorder"]["actuator_file"] = str(scenario.parameters["plant"]["actuator_file"])
     # The plant waits for the recorder (it hears odom, answers nothing) as for its clients.
     overrides["plant"]["observers"] = int("recorder" in scenario.nodes)
+    _chain_overrides(scenario, overrides)
     for node, values in (extra_overrides or {}).items():
         overrides[node].update(values)
 
@@ -214,6 +216,29 @@ def run(
         _recover_unfinished_bag(result)
     result.wall_time = time.monotonic() - start
     return result
+
+
+def _chain_overrides(scenario: Scenario, overrides: dict[str, dict[str, object]]) -> None:
+    """Multi-rate and sensing: the controller's control_period is the plant's (it holds the command
+    between) and the estimator's publish_period.  The sensors hear odom as the recorder does (an
+    observer the plant waits for); each node of the chain sensors -> estimator -> controller waits
+    for the next one's reader before its first answer."""
+    controller = scenario.parameters.get("controller", {})
+    period = controller.get("control_period")
+    if period:
+        overrides["plant"].setdefault("control_period", float(period))
+        if "estimator" in scenario.nodes:
+            overrides["estimator"].setdefault("publish_period", float(period))
+    if "sensors" not in scenario.nodes:
+        return
+    dt = float(scenario.parameters["plant"].get("dt", 0.01))
+    overrides["plant"]["observers"] += 1
+    overrides["sensors"]["dt"] = dt
+    if "estimator" in scenario.nodes:
+        overrides["sensors"]["min_subscribers"] = 1
+        overrides["estimator"]["dt"] = dt
+        if controller.get("state_topic") == "odometry/filtered":
+            overrides["estimator"]["min_subscribers"] = 1
 
 
 def _composed(

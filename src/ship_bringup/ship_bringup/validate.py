@@ -25,6 +25,8 @@ NODE_CLASSES = {
     "controller": "ControllerNode",
     "disturbance": "DisturbanceNode",
     "recorder": "RecorderNode",
+    "sensors": "SensorNode",
+    "estimator": "EstimatorNode",
 }
 CLASSES_BY_MODULE = {BASELINE_CONTROLLER_MODULE: "BaselineControllerNode"}
 

@@ -34,6 +34,66 @@ def state_from_odometry(msg: Odometry) -> Array:
     return np.array([p.x, p.y, p.z, q.w, q.x, q.y, q.z, v.x, v.y, v.z, w.x, w.y, w.z])
 
 
+# ENU <- NED and FLU <- FRD (each its own inverse): the half turns between the plant's frames and REP-103's
+_NED_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+_FRD_FLU = np.diag([1.0, -1.0, -1.0])
+
+
+def _quaternion_to_matrix(w: float, x: float, y: float, z: float) -> Array:
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def _matrix_to_quaternion(R: Array) -> Array:
+    """[w x y z], w >= 0, of a rotation matrix (Shepperd's method)."""
+    trace = R[0, 0] + R[1, 1] + R[2, 2]
+    candidates = [trace, R[0, 0], R[1, 1], R[2, 2]]
+    i = int(np.argmax(candidates))
+    if i == 0:
+        w = math.sqrt(1.0 + trace) / 2
+        q = [w, (R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w), (R[1, 0] - R[0, 1]) / (4 * w)]
+    elif i == 1:
+        x = math.sqrt(1.0 + 2 * R[0, 0] - trace) / 2
+        q = [(R[2, 1] - R[1, 2]) / (4 * x), x, (R[0, 1] + R[1, 0]) / (4 * x), (R[0, 2] + R[2, 0]) / (4 * x)]
+    elif i == 2:
+        y = math.sqrt(1.0 + 2 * R[1, 1] - trace) / 2
+        q = [(R[0, 2] - R[2, 0]) / (4 * y), (R[0, 1] + R[1, 0]) / (4 * y), y, (R[1, 2] + R[2, 1]) / (4 * y)]
+    else:
+        z = math.sqrt(1.0 + 2 * R[2, 2] - trace) / 2
+        q = [(R[1, 0] - R[0, 1]) / (4 * z), (R[0, 2] + R[2, 0]) / (4 * z), (R[1, 2] + R[2, 1]) / (4 * z), z]
+    q = np.array(q)
+    return -q if q[0] < 0 else q
+
+
+def state_from_enu_odometry(msg: Odometry) -> Array:
+    """The plant's 13-state (NED, FRD) from an Odometry in REP-103 frames (pose ENU, twist FLU),
+    as the estimator publishes odometry/filtered."""
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    v, w = msg.twist.twist.linear, msg.twist.twist.angular
+    R_ned_frd = _NED_ENU @ _quaternion_to_matrix(q.w, q.x, q.y, q.z) @ _FRD_FLU
+    return np.concatenate(
+        [
+            _NED_ENU @ [p.x, p.y, p.z],
+            _matrix_to_quaternion(R_ned_frd),
+            _FRD_FLU @ [v.x, v.y, v.z],
+            _FRD_FLU @ [w.x, w.y, w.z],
+        ]
+    )
+
+
+def state_reader(topic: str):
+    """The function a controller reads its state_topic's messages with: the plant's odom as it is
+    (NED/FRD, bit for bit), odometry/filtered from REP-103 frames."""
+    from .topics import FILTERED_ODOM_TOPIC
+
+    return state_from_enu_odometry if topic == FILTERED_ODOM_TOPIC else state_from_odometry
+
+
 def fill_odometry(msg: Odometry, x: Array) -> Odometry:
     """Write a 13-state into msg (pose in the world frame, twist in the body frame)."""
     p, q = msg.pose.pose.position, msg.pose.pose.orientation

@@ -6,10 +6,11 @@ import math
 from collections.abc import Callable
 
 from nav_msgs.msg import Odometry
+from rclpy.qos import HistoryPolicy
 
 from .lifecycle import SHUTDOWN
 from .messages import NS_PER_S, stamp_to_ns, state_from_odometry
-from .topics import LATEST_READER_QOS, ODOM_TOPIC, sole_publisher
+from .topics import LATEST_READER_QOS, ODOM_TOPIC, STATE_TOPICS, sole_publisher
 
 # The largest forward jump of the odometry stamp a client accepts (simulated time): the plant
 # steps by dt <= 1 s (its parameter range), and a slow client may miss a few steps in real time.
@@ -32,13 +33,29 @@ class OdometryAnswerer:
     more is answered.
     """
 
-    def __init__(self, node, answer: Callable[[Odometry], None], reply_publisher, poll_s: float = 0.005):
+    def __init__(
+        self,
+        node,
+        answer: Callable[[Odometry], None],
+        reply_publisher,
+        poll_s: float = 0.005,
+        topic: str = ODOM_TOPIC,
+        qos=LATEST_READER_QOS,
+        finite_only: bool = True,
+        also_ready: Callable[[], bool] | None = None,
+    ):
+        """topic: the state topic (odom, or a controller's state_topic); qos: the reader's (keep-all
+        for a node that must see every step); finite_only False hands non-finite odometry to
+        answer (which refuses it itself); also_ready: a further condition of the first answer."""
         self.node, self.answer, self.reply_publisher = node, answer, reply_publisher
+        self.finite_only, self.also_ready = finite_only, also_ready
         self.ready = False
         self.pending: Odometry | None = None
+        self._held: list[Odometry] = []  # keep_all: the odometry before pending, not yet answered
+        self.keep_all = qos.history == HistoryPolicy.KEEP_ALL
         self.refused = 0
         self.last_stamp_ns: int | None = None
-        self.subscription = node.create_subscription(Odometry, ODOM_TOPIC, self._on_odom, LATEST_READER_QOS)
+        self.subscription = node.create_subscription(Odometry, topic, self._on_odom, qos)
         self._timer = node.create_timer(poll_s, self._answer_pending)
 
     def _matched(self) -> bool:
@@ -46,7 +63,7 @@ class OdometryAnswerer:
         listed = len(self.node.get_subscriptions_info_by_topic(self.reply_publisher.topic_name))
         # the plant creates its wrench readers before its odometry writer, so once its
         # odometry arrives here the graph lists them
-        return matched >= listed
+        return matched >= listed and (self.also_ready is None or self.also_ready())
 
     def _answer_pending(self) -> None:
         if self.pending is None or SHUTDOWN.is_set() or not self._matched():
@@ -54,6 +71,9 @@ class OdometryAnswerer:
         self.ready = True
         self._timer.cancel()
         msg, self.pending = self.pending, None
+        for earlier in self._held:  # a keep-all reader's odometry before the first answer, in order
+            self.answer(earlier)
+        self._held = []
         self.answer(msg)
 
     def _on_odom(self, msg: Odometry) -> None:
@@ -76,7 +96,7 @@ class OdometryAnswerer:
                 throttle_duration_sec=1.0,
             )
             return
-        if not all(math.isfinite(v) for v in state_from_odometry(msg)):
+        if self.finite_only and not all(math.isfinite(v) for v in state_from_odometry(msg)):
             self.node.get_logger().warning(
                 f"odometry stamped {stamp_to_ns(msg.header.stamp)} ns is not finite: ignored",
                 throttle_duration_sec=1.0,
@@ -100,5 +120,31 @@ class OdometryAnswerer:
         if self.ready:
             self.answer(msg)
         else:
+            if self.keep_all and self.pending is not None:
+                self._held.append(self.pending)
             self.pending = msg
             self._answer_pending()
+
+
+def declare_state_input(d) -> tuple[str, int]:
+    """A controller's state_topic and control_period parameters (d: the node's declare); (topic, period ns).
+
+    state_topic odom: the plant's exact state (the paper's assumption, the default);
+    odometry/filtered: the estimator's (ship_sensors), in REP-103 frames (ship_graph.messages.state_reader).
+    control_period: answer only the states stamped at its multiples (the plant holds the command
+    between, its own control_period); 0: every state.
+    """
+    topic = d(
+        "state_topic",
+        ODOM_TOPIC,
+        "the state the law reads: odom (the plant's, exact) or odometry/filtered (the estimator's)",
+        choices=STATE_TOPICS,
+    )
+    period = d(
+        "control_period",
+        0.0,
+        "s between control updates, a multiple of the plant's dt (the plant's control_period); 0: every step",
+        0.0,
+        100.0,
+    )
+    return topic, round(period * NS_PER_S)

@@ -14,6 +14,12 @@ CONTROL_WRENCH_TOPIC = "control/wrench"
 DISTURBANCE_WRENCH_TOPIC = "disturbance/wrench"
 WORLD_FRAME_ID = "world_ned"  # REP-103 suffix: x north, y east, z down
 BODY_FRAME_ID = "base_link_frd"  # x forward, y starboard, z down
+# The estimator's output (robot_localization's name, REP-105's frames): pose in ENU `odom`
+# (origin and axes those of `world`, the ENU twin of world_ned), twist in FLU `base_link`.
+FILTERED_ODOM_TOPIC = "odometry/filtered"
+STATE_TOPICS = (ODOM_TOPIC, FILTERED_ODOM_TOPIC)  # what a controller may read (its state_topic)
+ESTIMATE_WORLD_FRAME_ID = "odom"  # x east, y north, z up
+ESTIMATE_BODY_FRAME_ID = "base_link"  # x forward, y left, z up
 
 # QoS contract of the graph (docs/graph.md, "QoS contract").  All reliable.
 #

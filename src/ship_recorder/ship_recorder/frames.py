@@ -175,14 +175,35 @@ def _transform_stamped(stamp_ns: int, parent: str, child: str, translation, quat
     )
 
 
+# The sensors' frames (ship_sensors.sensor_node): FLU, at the body origin, children of the FRD body;
+# the estimator's REP-105 `odom` (ENU) coincides with the ENU world.
+SENSOR_FRAMES = ("imu_link", "gnss_link", "compass_link")
+ESTIMATE_WORLD_FRAME = "odom"
+
+
 def tf_static_message(
-    world_frame_id: str = "world_ned", body_frame_id: str = "base_link_frd", stamp_ns: int = 0
+    world_frame_id: str = "world_ned",
+    body_frame_id: str = "base_link_frd",
+    stamp_ns: int = 0,
+    sensor_frames: bool = False,
 ) -> bytes:
-    """The TFMessage (CDR) of world -> world_ned (NED in ENU) and base_link_frd -> base_link (FLU)."""
+    """The TFMessage (CDR) of world -> world_ned (NED in ENU) and base_link_frd -> base_link (FLU);
+    with sensor_frames also base_link_frd -> each of SENSOR_FRAMES (FLU) and world -> odom (identity)."""
     transforms = [
         _transform_stamped(stamp_ns, enu_frame_id(world_frame_id), world_frame_id, (0, 0, 0), Q_ENU_FROM_NED),
         _transform_stamped(stamp_ns, body_frame_id, flu_frame_id(body_frame_id), (0, 0, 0), Q_FRD_FROM_FLU),
     ]
+    if sensor_frames:
+        transforms += [
+            _transform_stamped(stamp_ns, body_frame_id, frame, (0, 0, 0), Q_FRD_FROM_FLU)
+            for frame in SENSOR_FRAMES
+        ]
+        world = enu_frame_id(world_frame_id)
+        transforms.append(
+            _transform_stamped(
+                stamp_ns, world, ESTIMATE_WORLD_FRAME, (0, 0, 0), np.array([1.0, 0.0, 0.0, 0.0])
+            )
+        )
     return bytes(_TYPESTORE.serialize_cdr(_T[TF_MSGTYPE](transforms=transforms), TF_MSGTYPE))
 
 
@@ -385,6 +406,7 @@ def static_messages(
     body_frame_id: str = "base_link_frd",
     start_xy: Sequence[float] = (0.0, 0.0),
     stamp_ns: int = 0,
+    sensor_frames: bool = False,
 ) -> list[tuple[str, str, bytes]]:
     """(topic, msgtype, CDR) of what a bag carries once, at its start: /tf_static, the hull
     marker, and the path marker when path_expression is given (grid around start_xy, NED m).
@@ -397,7 +419,11 @@ def static_messages(
 
         vessel = load_vessel()
     out = [
-        (TF_STATIC_TOPIC, TF_MSGTYPE, tf_static_message(world_frame_id, body_frame_id, stamp_ns)),
+        (
+            TF_STATIC_TOPIC,
+            TF_MSGTYPE,
+            tf_static_message(world_frame_id, body_frame_id, stamp_ns, sensor_frames),
+        ),
         (resolve(HULL_MARKER_TOPIC, namespace), MARKER_MSGTYPE, hull_marker(vessel, body_frame_id, stamp_ns)),
     ]
     if path_expression:
@@ -486,10 +512,17 @@ class BagFrames:
     path grid.  A bad expression or vessel file raises ValueError here, at start.
     """
 
-    def __init__(self, namespace: str = "/ship", path_expression: str = "", vessel_file: str = "") -> None:
+    def __init__(
+        self,
+        namespace: str = "/ship",
+        path_expression: str = "",
+        vessel_file: str = "",
+        sensor_frames: bool = False,
+    ) -> None:
         from ship_plant.vessel import load_vessel
 
         self.namespace = namespace
+        self.sensor_frames = sensor_frames
         self.path_expression = path_expression
         self.vessel = load_vessel(vessel_file or None)
         self._path_ready: threading.Thread | None = None
@@ -524,6 +557,7 @@ class BagFrames:
                 odom.child_frame_id,
                 (p.x, p.y),
                 odom.header.stamp.sec * 1_000_000_000 + odom.header.stamp.nanosec,
+                self.sensor_frames,
             )
             out += [(topic, raw) for topic, _, raw in static]
         out.append((TF_TOPIC, tf_from_odometry(odom_cdr)))

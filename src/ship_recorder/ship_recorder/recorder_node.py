@@ -237,7 +237,7 @@ class RecorderNode(Node):
         if unknown:
             raise ValueError(f"parameter 'clients': unknown node(s) {sorted(unknown)}")
         # /tf, /tf_static and the markers for REP-103 viewers (ship_recorder.frames); checked before the bag
-        self.frames = BagFrames(self.get_namespace(), path_expression, vessel_file)
+        self.frames = BagFrames(self.get_namespace(), path_expression, vessel_file, "sensors" in clients)
         self.path = Path(output)
         if self.path.exists():
             raise ValueError(f"parameter 'output_dir': {self.path} exists; a bag is never overwritten")

@@ -21,10 +21,25 @@ PUBLISHED_BY = {
         # the wind and wave wrenches in one message per step (disturbance_node)
         "disturbance/analysis": "std_msgs/msg/Float64MultiArray",
     },
+    # ship_sensors.sensor_node: the measurements, and each step's delivered counts
+    "sensors": {
+        "sensors/gnss/fix": "sensor_msgs/msg/NavSatFix",
+        "sensors/gnss/vel": "geometry_msgs/msg/TwistWithCovarianceStamped",
+        "sensors/imu/data": "sensor_msgs/msg/Imu",
+        "sensors/heading": "sensor_msgs/msg/Imu",
+        "sensors/delivered": "std_msgs/msg/UInt64MultiArray",
+    },
+    "estimator": {"odometry/filtered": "nav_msgs/msg/Odometry"},  # ship_sensors.estimator_node
 }
 # Each client's input to the plant (what the plant waits for every step); with real actuators
 # the controller's are its command topics instead (actuator_topics).
-INPUT_TOPICS = {"controller": "control/wrench", "disturbance": "disturbance/wrench"}
+# The sensors and the estimator feed the next node of the lockstep (sensors -> estimator -> controller).
+INPUT_TOPICS = {
+    "controller": "control/wrench",
+    "disturbance": "disturbance/wrench",
+    "sensors": "sensors/delivered",
+    "estimator": "odometry/filtered",
+}
 # The topics of a run with real actuators (plant control_input 'actuators'), by publisher,
 # besides each actuator channel's std_msgs/Float64 command (controller, actuator_topics).
 ACTUATED_PUBLISHED_BY = {

@@ -128,3 +128,10 @@ def update(x, P, H, Rm, y):
     IKH = np.eye(18) - K @ H
     P[:, :] = IKH @ P @ IKH.T + K @ Rm @ K.T
     return y @ Sinv @ y
+
+
+def warm_up() -> None:
+    """Call every kernel once (compiled, or loaded from the cache): at a node's start, not its first step."""
+    x, P = np.zeros(18), np.eye(18)
+    predict(x, P, np.zeros(3), np.zeros(3), True, 0.01, 1e-6, 1e-6, np.ones(9), np.ones(9), 9.80665)
+    update(x, P, np.eye(3, 18), np.eye(3), np.zeros(3))
