@@ -26,8 +26,8 @@ from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from ship_graph.lifecycle import run_node
-from ship_graph.messages import NS_PER_S, make_wrench, ns_to_stamp, stamp_to_ns, state_from_odometry
-from ship_graph.odometry import OdometryAnswerer
+from ship_graph.messages import NS_PER_S, make_wrench, ns_to_stamp, stamp_to_ns, state_reader
+from ship_graph.odometry import OdometryAnswerer, declare_state_input
 from ship_graph.parameters import declare
 from ship_graph.topics import BODY_FRAME_ID, CONTROL_WRENCH_TOPIC, DEFAULT_NAMESPACE, WRITER_QOS
 from ship_plant.vessel import load_vessel
@@ -92,7 +92,9 @@ class BaselineControllerNode(Node):
             )
         ]
         self._next_diagnostics_ns: int | None = None
-        self.odometry = OdometryAnswerer(self, self.on_odom, self.wrench_pub)
+        self.state_topic, self.control_period_ns = declare_state_input(d)
+        self.state_from = state_reader(self.state_topic)
+        self.odometry = OdometryAnswerer(self, self.on_odom, self.wrench_pub, topic=self.state_topic)
         where = (
             f"path {self.path.curve} = 0 at {self.path.speed} m/s"
             if self.path
@@ -129,7 +131,9 @@ class BaselineControllerNode(Node):
         self.diag_pub.publish(msg)
 
     def on_odom(self, msg: Odometry) -> None:
-        x = state_from_odometry(msg)
+        if self.control_period_ns and stamp_to_ns(msg.header.stamp) % self.control_period_ns:
+            return  # between control instants: the plant holds the last command
+        x = self.state_from(msg)
         stamp = msg.header.stamp
         t_ns = stamp_to_ns(stamp)
         tau = self.law.step(x, t_ns / NS_PER_S)

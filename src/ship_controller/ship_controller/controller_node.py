@@ -29,8 +29,8 @@ from rclpy.node import Node
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 
 from ship_graph.lifecycle import run_node
-from ship_graph.messages import NS_PER_S, make_wrench, ns_to_stamp, stamp_to_ns, state_from_odometry
-from ship_graph.odometry import OdometryAnswerer
+from ship_graph.messages import NS_PER_S, make_wrench, ns_to_stamp, stamp_to_ns, state_reader
+from ship_graph.odometry import OdometryAnswerer, declare_state_input
 from ship_graph.parameters import declare, on_set_parameters
 from ship_graph.topics import BODY_FRAME_ID, CONTROL_WRENCH_TOPIC, DEFAULT_NAMESPACE, WRITER_QOS
 from ship_plant.actuators import load_actuator_set
@@ -187,7 +187,9 @@ class ControllerNode(Node):
         self.analysis.layout.dim = [
             MultiArrayDimension(label=",".join(labels), size=len(labels), stride=len(labels))
         ]
-        self.odometry = OdometryAnswerer(self, self.on_odom, reply_pub)
+        self.state_topic, self.control_period_ns = declare_state_input(d)
+        self.state_from = state_reader(self.state_topic)
+        self.odometry = OdometryAnswerer(self, self.on_odom, reply_pub, topic=self.state_topic)
         actuated = "off: the ideal 6-DOF force on control/wrench"
         if self.actuation is not None:
             actuated = (
@@ -315,7 +317,9 @@ class ControllerNode(Node):
         return None
 
     def on_odom(self, msg: Odometry) -> None:
-        x = state_from_odometry(msg)
+        if self.control_period_ns and stamp_to_ns(msg.header.stamp) % self.control_period_ns:
+            return  # between control instants: the plant holds the last command
+        x = self.state_from(msg)
         t = stamp_to_ns(msg.header.stamp) / NS_PER_S
         out = self.controller.step(x, t)
         if out.singular:

@@ -49,6 +49,7 @@ from ship_graph.topics import (
     CONTROL_WRENCH_TOPIC,
     DEFAULT_NAMESPACE,
     DISTURBANCE_WRENCH_TOPIC,
+    FILTERED_ODOM_TOPIC,
     ODOM_TOPIC,
     WORLD_FRAME_ID,
     WRITER_QOS,
@@ -146,6 +147,8 @@ class PlantNode(Node):
         p = self._declare_parameters()
         self._validate(p)
         self.dt_ns = round(p["dt"] * NS_PER_S)
+        # multi-rate: the control is awaited every control_every steps and held in between
+        self.control_every = max(1, round(p["control_period"] / p["dt"]))
         self.substeps = p["substeps"]
         self.duration_ns = round(p["duration"] * NS_PER_S)
         self.mode = p["time_mode"]
@@ -225,6 +228,14 @@ class PlantNode(Node):
                 "control_input actuators: the actuator set; empty: the catamaran's",
             ),
             "dt": d("dt", 0.01, "integration step and publishing period, s", 1e-4, 1.0),
+            "control_period": d(
+                "control_period",
+                0.0,
+                "lockstep: the control is awaited every control_period s (a multiple of dt) and held "
+                "between (zero-order hold); 0: every step",
+                0.0,
+                100.0,
+            ),
             "substeps": d("substeps", 1, "RK4 sub-steps per step (wrench held over all)", 1, 1000),
             "duration": d("duration", 0.0, "simulated time to run, s; 0 runs until shut down", 0.0, 1e7),
             "time_mode": d("time_mode", "lockstep", "lockstep or realtime", choices=("lockstep", "realtime")),
@@ -324,6 +335,13 @@ class PlantNode(Node):
                 raise ValueError(f"parameter '{name}': needs 6 numbers, got {len(p[name])}")
             if not all(math.isfinite(v) for v in p[name]):
                 raise ValueError(f"parameter '{name}': {list(p[name])} is not finite (NaN or Inf)")
+        period, dt = p["control_period"], p["dt"]
+        if period and (period < dt or abs(round(period / dt) * dt - period) > 1e-9 * period):
+            raise ValueError(f"parameter 'control_period': {period} s is not a whole number of dt = {dt} s")
+        if period and round(period / dt) > 1 and p["control_input"] != "wrench":
+            raise ValueError(
+                "parameter 'control_period': a control held over steps needs control_input 'wrench'"
+            )
         unknown = set(p["required_inputs"]) - set(INPUT_TOPICS)
         if unknown:
             raise ValueError(f"parameter 'required_inputs': unknown input(s) {sorted(unknown)}")
@@ -342,6 +360,11 @@ class PlantNode(Node):
         stamp_ns = msg.stamp_ns
         if self.mode == "lockstep" and stamp_ns == channel.stamp_ns:  # the step already has its wrench
             self._duplicate(channel, stamp_ns)
+            return
+        if self.mode == "lockstep" and channel.name == "control" and not self._control_step():
+            self._reject(
+                channel, "instant", f"t = {stamp_ns * 1e-9:.3f} s is not a control instant (control_period)"
+            )
             return
         if self.mode == "lockstep" and stamp_ns != self.awaited_ns:
             self._reject(
@@ -629,6 +652,12 @@ class PlantNode(Node):
             listeners = {
                 (i.node_namespace, i.node_name) for i in self.get_subscriptions_info_by_topic(odom_topic)
             }
+            hear_odom = set(listeners)
+            # a controller on the estimate (state_topic odometry/filtered) hears the plant through it
+            estimate_topic = self.resolve_topic_name(FILTERED_ODOM_TOPIC)
+            listeners |= {
+                (i.node_namespace, i.node_name) for i in self.get_subscriptions_info_by_topic(estimate_topic)
+            }
             clients: set[tuple[str, str]] = set()
             missing = []
             for c in self.required:
@@ -654,7 +683,7 @@ class PlantNode(Node):
                         f"{names} publish(es) {topic} but none matched the plant's reliable reader: "
                         "a best-effort publisher? (incompatible QoS, see the plant's log)"
                     )
-            wanted = len(clients) + self.observers
+            wanted = len(clients & hear_odom) + self.observers
             if self.odom_pub.get_subscription_count() < wanted:
                 missing.append(
                     f"{self.odom_pub.get_subscription_count()} of {wanted} subscribers on {odom_topic}"
@@ -695,7 +724,7 @@ class PlantNode(Node):
             self.check_sole_publisher()
             if SHUTDOWN.is_set():
                 break
-            late = [c for c in self.required if c.stamp_ns != self.awaited_ns]
+            late = [c for c in self._awaited() if c.stamp_ns != self.awaited_ns]
             for c in late:
                 c.missing += 1
                 self.get_logger().warning(
@@ -775,7 +804,17 @@ class PlantNode(Node):
         return False
 
     def _all_inputs_arrived(self) -> bool:
-        return all(c.stamp_ns == self.awaited_ns for c in self.required)
+        return all(c.stamp_ns == self.awaited_ns for c in self._awaited())
+
+    def _control_step(self) -> bool:
+        """Lockstep: whether the control is awaited at this step (every control_every steps)."""
+        return self.step % self.control_every == 0
+
+    def _awaited(self) -> list[InputChannel]:
+        """The required inputs of this step: the control only at control instants (held between)."""
+        if self.control_every == 1 or self._control_step():
+            return self.required
+        return [c for c in self.required if c.name != "control"]
 
     # --- real time ------------------------------------------------------------------------
     def run_realtime(self, executor) -> None:
