@@ -68,4 +68,4 @@
     # the start is known (a berth): the plant's initial pose and velocity, with these sigmas
     initial_pose: [3.0, 9.0, 0.0, 0.0, 0.0, 1.4056476493802699]
     initial_velocity: [1.0, 0.0, 0.0, 0.0, 0.0, 0.00888643174623553]
-    initial_sigma: {position: 1.0, velocity: 0.05, angle: 0.02}
+    initial_sigma: {position: 0.05, velocity: 0.05, angle: 0.02}
