@@ -12,6 +12,8 @@ NODES = {
     "ship_controller.controller_node": ("controller", ["compensation.enabled", "path.curve"]),
     "ship_disturbance.disturbance_node": ("disturbance", ["wind.speed", "seed"]),
     "ship_recorder.recorder_node": ("recorder", ["output_dir", "chunk_bytes"]),
+    "ship_sensors.sensor_node": ("sensors", ["gnss.preset", "imu.gyro_sigma", "compass.latency", "seed"]),
+    "ship_sensors.estimator_node": ("estimator", ["gnss.preset", "publish_period", "initial_sigma.position"]),
 }
 
 

@@ -23,7 +23,7 @@ from ship_bringup.scenario import load_scenario
 from ship_graph.lifecycle import spin_until
 from ship_graph.messages import make_wrench, ns_to_stamp
 from ship_graph.topics import ALL_READER_QOS, WRITER_QOS
-from ship_recorder.run_topics import TOPIC_TYPES, resolve
+from ship_recorder.run_topics import PUBLISHED_BY, resolve
 
 NS = 1_000_000_000
 DT = NS // 100
@@ -224,7 +224,12 @@ def test_a_player_with_the_recorded_qos_drives_a_controller(ros_context, start_n
         for t in info["topics_with_message_count"]
     }
     assert set(offered) >= {"/ship/odom", "/clock", "/ship/control/wrench", "/ship/disturbance/wrench"}
-    one_publisher = [resolve(t) for t in TOPIC_TYPES if t != "/diagnostics"]  # the plant, a client
+    one_publisher = [  # the plant, a client (this scenario has no sensors)
+        resolve(t)
+        for node in ("plant", "controller", "disturbance")
+        for t in PUBLISHED_BY[node]
+        if t != "/diagnostics"
+    ]
     assert all(len(offered[t]) == 1 for t in one_publisher), offered
     assert len(offered["/diagnostics"]) >= 1
     (odom_offer,) = offered["/ship/odom"]

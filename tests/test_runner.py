@@ -18,9 +18,15 @@ from rosbags.rosbag2 import Reader
 from ship_analysis.analysis import metrics, read_bag
 from ship_bringup.runner import run
 from ship_bringup.scenario import load_scenario
-from ship_recorder.run_topics import TOPIC_TYPES, resolve
+from ship_recorder.run_topics import PUBLISHED_BY, resolve
 
-LOCKSTEP_TOPICS = {resolve(t): msgtype for t, msgtype in TOPIC_TYPES.items() if t != "/diagnostics"}
+# the topics of the plant and its clients (a scenario without sensors and estimator)
+LOCKSTEP_TOPICS = {
+    resolve(t): msgtype
+    for node in ("plant", "controller", "disturbance")
+    for t, msgtype in PUBLISHED_BY[node].items()
+    if t != "/diagnostics"
+}
 
 
 @pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
