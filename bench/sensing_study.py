@@ -81,6 +81,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args()
     out = args.out or Path(tempfile.mkdtemp(prefix="sensing-"))
+    out.mkdir(parents=True, exist_ok=True)
     rows = []
     print(f"{args.scenario}, {args.duration:g} s, controller on odometry/filtered ({out})")
     head = ("GNSS", "period s", "late cross-track m", "RMS m", "estimate RMS m", "wall s")
