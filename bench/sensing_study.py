@@ -24,6 +24,7 @@ import numpy as np
 import yaml
 from rosbags.highlevel import AnyReader
 
+from ship_analysis.analysis import metrics, read_bag
 from ship_bringup.runner import run
 from ship_bringup.scenario import load_scenario, resolve_scenario
 
@@ -97,7 +98,7 @@ def main() -> None:
                 print(f"{grade:6s} {period:8g} failed: {row['failed']}")
                 rows.append(row)
                 continue
-            cross = json.loads((out / path.stem / "metrics.json").read_text())["cross_track_error"]
+            cross = metrics(read_bag(out / path.stem / "bag"))["cross_track_error"]
             error = estimate_error(out / path.stem / "bag")
             row = {
                 "grade": grade,
