@@ -80,3 +80,34 @@ def test_the_compensated_run_on_the_estimate_at_20_hz(tmp_path):
     assert stamps["/ship/odometry/filtered"] == every
     assert stamps["/ship/control/wrench"] == every
     assert len(stamps["/ship/odom"]) == 201
+
+
+def test_a_baseline_controller_on_the_estimate(tmp_path):
+    """river_bend_los_pid with sensors and the estimator: the baseline node answers odometry/filtered."""
+    import yaml
+    from rosbags.highlevel import AnyReader
+
+    from ship_bringup.runner import run
+    from ship_bringup.scenario import load_scenario, packaged_scenarios
+
+    data = yaml.safe_load(packaged_scenarios()["river_bend_los_pid"].read_text())
+    plant = data["/**/plant"]["ros__parameters"]
+    data["/**/controller"]["ros__parameters"] |= {"state_topic": "odometry/filtered", "control_period": 0.05}
+    data["/**/sensors"] = {"ros__parameters": {"gnss": {"preset": "rtk", "rate": 10.0, "latency": 5}}}
+    data["/**/estimator"] = {
+        "ros__parameters": {
+            "initial_pose": list(plant["initial_pose"]),  # copies: rcl refuses YAML aliases
+            "initial_velocity": list(plant["initial_velocity"]),
+        }
+    }
+    path = tmp_path / "los_on_estimate.yaml"
+    path.write_text(yaml.safe_dump(data))
+    result = run(load_scenario(str(path)), tmp_path / "run", duration=1.0)
+    assert result.ok, result.failures
+    with AnyReader([tmp_path / "run" / "bag"]) as reader:
+        wrenches = [
+            stamp_to_ns(reader.deserialize(raw, c.msgtype).header.stamp)
+            for c, _, raw in reader.messages()
+            if c.topic == "/ship/control/wrench"
+        ]
+    assert wrenches == [round(k * 0.05 * 1e9) for k in range(21)]
