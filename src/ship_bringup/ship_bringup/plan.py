@@ -15,7 +15,7 @@ from .processes import node_module
 from .scenario import Scenario
 
 # The order the runner starts the nodes in: the plant last, once everything it waits for is up.
-START_ORDER = ("recorder", "disturbance", "controller", "plant")
+START_ORDER = ("recorder", "disturbance", "sensors", "estimator", "controller", "plant")
 NAMESPACE = "/ship"
 
 
@@ -57,7 +57,7 @@ def node_overrides(
     if "recorder" in scenario.nodes:
         recorder = overrides["recorder"]
         recorder["output_dir"] = str(out_dir / "bag")
-        clients = [n for n in scenario.nodes if n in ("controller", "disturbance")]
+        clients = [n for n in scenario.nodes if n in ("controller", "disturbance", "sensors", "estimator")]
         if clients:
             recorder["clients"] = clients
         # the recorder draws the path and the hull the controller and the plant use (ship_recorder.frames)
@@ -77,7 +77,31 @@ def node_overrides(
                 recorder["actuator_file"] = str(plant["actuator_file"])
     # The plant waits for the recorder (it hears odom, answers nothing) as for its clients.
     overrides["plant"]["observers"] = int("recorder" in scenario.nodes)
+    _chain_overrides(scenario, overrides)
     return overrides
+
+
+def _chain_overrides(scenario: Scenario, overrides: dict[str, dict[str, object]]) -> None:
+    """Multi-rate and sensing: the controller's control_period is the plant's (it holds the command
+    between) and the estimator's publish_period.  The sensors hear odom as the recorder does (an
+    observer the plant waits for); each node of the chain sensors -> estimator -> controller waits
+    for the next one's reader before its first answer."""
+    controller = scenario.parameters.get("controller", {})
+    period = controller.get("control_period")
+    if period:
+        overrides["plant"].setdefault("control_period", float(period))
+        if "estimator" in scenario.nodes:
+            overrides["estimator"].setdefault("publish_period", float(period))
+    if "sensors" not in scenario.nodes:
+        return
+    dt = float(scenario.parameters["plant"].get("dt", 0.01))
+    overrides["plant"]["observers"] += 1
+    overrides["sensors"]["dt"] = dt
+    if "estimator" in scenario.nodes:
+        overrides["sensors"]["min_subscribers"] = 1
+        overrides["estimator"]["dt"] = dt
+        if controller.get("state_topic") == "odometry/filtered":
+            overrides["estimator"]["min_subscribers"] = 1
 
 
 def graph_plan(

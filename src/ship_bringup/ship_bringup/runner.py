@@ -58,7 +58,8 @@ class RunResult:
 
 # Stopped together, in these groups one after the other: the plant; its clients (they do not
 # hear each other); the recorder, once everything it records has exited (and was acknowledged).
-STOP_GROUPS = (("plant",), ("controller", "disturbance"), ("recorder",))
+# The sensors and the estimator stop with the clients.
+STOP_GROUPS = (("plant",), ("controller", "disturbance", "sensors", "estimator"), ("recorder",))
 CONTAINER = "container"  # the process name of the composed nodes (--compose)
 # Signals that stop a run as SIGINT does: what `timeout`, systemd, docker stop and a closed
 # terminal send.
