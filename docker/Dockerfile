@@ -22,7 +22,7 @@ FROM ros:jazzy
 # ros:jazzy (Ubuntu 24.04 noble, from its package lists; not read from here, where no Ubuntu
 # archive is reachable): tests/test_docker_versions.py builds a venv of them, with the pip
 # pins below, and runs the image's default command in it.
-# noble-versions: numpy==1.26.4 scipy==1.11.4 sympy==1.12 matplotlib==3.6.3 numba==0.59.0 PyYAML==6.0.1 setproctitle==1.3.3
+# noble-versions: numpy==1.26.4 scipy==1.11.4 sympy==1.12 matplotlib==3.6.3 numba==0.59.0 PyYAML==6.0.1 setproctitle==1.3.3 pymap3d==3.0.1
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       python3-numpy python3-numba python3-scipy python3-sympy python3-matplotlib python3-yaml \

@@ -6,14 +6,17 @@ the ROS wheels standing in for the image's ROS.  In it, the image's own command
 (`python3 -m ship_bringup.cli run paper_uncertain_compensated`, what docker/entrypoint.sh
 execs) runs on the sources (PYTHONPATH, as the workspace's install puts them on the path),
 and its numbers are compared with the same run in this project's venv.  Slow (a venv of
-about 40 wheels and a numba compile: 3-4 min), so it is one test.
+about 40 wheels, kept in ~/.cache/ship_sil/ per set of pins, and a numba compile: 3-4 min
+the first time, about 2 min after), so it is one test.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -45,7 +48,7 @@ def test_the_dockerfile_names_every_library_the_image_installs_from_apt():
     pinned = {pin.split("==")[0].lower() for pin in noble_versions()}
     (command,) = re.findall(r"apt-get install (.*?)&& rm", DOCKERFILE, re.DOTALL)
     apt = set(re.findall(r"python3-([a-z0-9]+)", command)) - {"pip", "pytest", "hypothesis"}
-    assert apt == {"numpy", "numba", "scipy", "sympy", "matplotlib", "yaml", "setproctitle"}
+    assert apt == {"numpy", "numba", "scipy", "sympy", "matplotlib", "yaml", "setproctitle", "pymap3d"}
     assert pinned == (apt - {"yaml"}) | {"pyyaml"}
     assert {"rosbags", "dask", "distributed", "pyarrow", "foxglove-sdk"} <= {
         p.split("==")[0] for p in pip_pins()
@@ -66,20 +69,32 @@ def _run(python: str, out: Path, env: dict[str, str]) -> dict:
     return json.loads((out / "metrics.json").read_text())
 
 
-def test_the_images_default_run_works_with_noble_versions_and_gives_the_same_numbers(tmp_path):
-    venv = tmp_path / "noble"
-    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=120)
-    python = str(venv / "bin" / "python")
+def noble_venv() -> Path:
+    """A venv of noble's versions, the Dockerfile's pip pins and the ROS wheels: built once per set
+    of pins into ~/.cache/ship_sil/ (about 2 min; built aside and renamed, so a build that was
+    stopped is never reused)."""
+    pins = noble_versions() + pip_pins() + ros_wheels()
+    key = hashlib.sha256(" ".join(pins).encode()).hexdigest()[:16]
+    venv = Path.home() / ".cache" / "ship_sil" / f"noble-venv-{key}"
+    if (venv / "bin" / "python").exists():
+        return venv
+    building = venv.with_name(venv.name + f".building-{os.getpid()}")
+    shutil.rmtree(building, ignore_errors=True)
+    subprocess.run([sys.executable, "-m", "venv", str(building)], check=True, timeout=120)
     install = subprocess.run(
-        [python, "-m", "pip", "install", "--quiet", "--disable-pip-version-check"]
-        + noble_versions()
-        + pip_pins()
-        + ros_wheels(),
+        [str(building / "bin" / "python"), "-m", "pip", "install", "--quiet", "--disable-pip-version-check"]
+        + pins,
         capture_output=True,
         text=True,
         timeout=900,
     )
     assert install.returncode == 0, install.stderr[-3000:]
+    building.rename(venv)  # its scripts keep the old folder's name: only `python -m` is used
+    return venv
+
+
+def test_the_images_default_run_works_with_noble_versions_and_gives_the_same_numbers(tmp_path):
+    python = str(noble_venv() / "bin" / "python")
     got = subprocess.run(
         [python, "-c", "import importlib.metadata as m, sys; print(*(m.version(n) for n in sys.argv[1:]))"]
         + [pin.split("==")[0] for pin in noble_versions()],

@@ -48,7 +48,8 @@ def _bag_stamps(bag):
     return {topic: sorted(s) for topic, s in stamps.items()}
 
 
-RUN_TOPICS = {resolve(t) for topics in PUBLISHED_BY.values() for t in topics}
+# the topics of a run of the plant and its two clients (no sensors, no estimator)
+RUN_TOPICS = {resolve(t) for node in ("plant", "controller", "disturbance") for t in PUBLISHED_BY[node]}
 
 
 def test_recorder_killed_mid_run_is_reported_and_its_bag_recovered(tmp_path):
