@@ -1,1 +1,0 @@
-"""Runner, scenarios, recorder and analysis of the ship SIL graph."""
