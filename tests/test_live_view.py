@@ -122,6 +122,13 @@ async def tune(port: int, timeout_s: float) -> tuple[dict, dict]:
     async with ws:
         info = json.loads(await ws.recv())
         assert "parameters" in info["capabilities"], info
+        # as a user connects to a moving ship: once the controller's and the disturbance's
+        # outputs are advertised, both nodes are up (under load they start seconds after the recorder)
+        advertised: set[str] = set()
+        while not {"/ship/control/wrench", "/ship/disturbance/wrench"} <= advertised:
+            frame = await asyncio.wait_for(ws.recv(), max(0.1, deadline - time.monotonic()))
+            if isinstance(frame, str) and json.loads(frame)["op"] == "advertise":
+                advertised |= {c["topic"] for c in json.loads(frame)["channels"]}
         requests = [
             {"op": "getParameters", "parameterNames": [], "id": "all"},
             {
@@ -149,7 +156,7 @@ def test_foxglove_sets_the_wind_and_a_qu_gain_during_a_run_and_the_bag_has_it(tm
 
     port = free_port()
     run = subprocess.Popen(
-        [sys.executable, "-m", "ship_bringup.cli", "run", "paper_uncertain_compensated", "--duration", "6"]
+        [sys.executable, "-m", "ship_bringup.cli", "run", "paper_uncertain_compensated", "--duration", "10"]
         + ["--realtime", "--no-analyze", "--live", str(port), "--out", str(tmp_path / "run")],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,

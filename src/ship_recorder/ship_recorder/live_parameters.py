@@ -8,7 +8,8 @@ rcl_interfaces services (list/describe/get/set_parameters), so the node's own ch
 apply as for `ros2 param set`, and the change is on /parameter_events, hence in the bag.
 
 The SDK calls the listener from its own thread; each call waits for the node's answer
-(the recorder's executor delivers it) at most `timeout_s`.  A refused set is logged with
+(the recorder's executor delivers it) at most `timeout_s` (5 s: under a loaded CI machine
+2 s was missed).  A refused set is logged with
 the node's reason and Foxglove is sent the value that holds.
 """
 
@@ -45,7 +46,7 @@ _CAST = {"bool_value": bool, "integer_value": int, "double_value": float, "strin
 class LiveParameters(ServerListener):
     """Foxglove's get/set of parameters, for the nodes `/NAMESPACE/NODE` of `nodes`."""
 
-    def __init__(self, node, nodes: list[str], timeout_s: float = 2.0) -> None:
+    def __init__(self, node, nodes: list[str], timeout_s: float = 5.0) -> None:
         self.node = node
         self.timeout_s = timeout_s
         namespace = node.get_namespace().rstrip("/")
