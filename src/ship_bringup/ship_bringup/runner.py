@@ -142,7 +142,13 @@ def run(
             check_finite(scenario)
         # on a network the check's in-process nodes must not join the run's domain: discovery off
         with discovery_off() if discovery is not None else contextlib.nullcontext():
-            validate(scenario, overrides, lock.domain_id, skip=tuple(not_here) + tuple(composed))
+            validate(
+                scenario,
+                overrides,
+                lock.domain_id,
+                skip=tuple(not_here) + tuple(composed),
+                building=_say_building if announce is not None else None,
+            )
         out_existed = out_dir.exists()
         create_out_dir(out_dir)
         # The /clock listener costs the runner 0.25 s (rclpy, a participant): built while the fork
@@ -475,6 +481,15 @@ class _StopSignals:
     def __exit__(self, *exc) -> None:
         for signum, handler in self._previous.items():
             signal.signal(signum, handler)
+
+
+def _say_building() -> None:
+    print(
+        "ship-sim: checking the scenario's nodes here first (after an install, an update or with a "
+        "new NUMBA_CACHE_DIR this compiles their kernels: up to a minute on 2 cores; then cached)",
+        file=sys.stderr,
+        flush=True,
+    )
 
 
 @contextlib.contextmanager

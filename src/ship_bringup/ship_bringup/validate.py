@@ -136,7 +136,14 @@ def check_actuation(scenario: Scenario, skip: tuple[str, ...] = ()) -> None:
 
 # Packages whose source decides whether a scenario passes: a change to any file of them
 # (or to rclpy) invalidates every cached pass.
-_CHECKED_PACKAGES = ("ship_plant", "ship_controller", "ship_disturbance", "ship_bringup")
+_CHECKED_PACKAGES = (
+    "ship_plant",
+    "ship_controller",
+    "ship_disturbance",
+    "ship_sensors",
+    "ship_recorder",
+    "ship_bringup",
+)
 
 
 def cache_dir() -> Path:
@@ -154,7 +161,8 @@ def _source_digest(digest) -> None:
             for path in sorted(Path(folder).rglob("*")):
                 if path.suffix in (".py", ".yaml", ".yml", ".json") and "__pycache__" not in path.parts:
                     digest.update(str(path).encode() + b"\0" + path.read_bytes() + b"\0")
-    digest.update(importlib.metadata.version("rclpy").encode())
+    for distribution in ("rclpy", "numba"):
+        digest.update(importlib.metadata.version(distribution).encode())
 
 
 def _file_values(value, found: list[str]) -> None:
@@ -196,12 +204,19 @@ def validate(
     domain_id: int = 0,
     skip: tuple[str, ...] = (),
     use_cache: bool = True,
+    building=None,
 ) -> None:
     """Raise ScenarioError naming the file, the node and the parameter at fault.
 
     skip: nodes not checked, those a run replaces by a program of the user's (--node).
     A pass is remembered (cache_dir(), keyed by cache_key: the same file, overrides and
     node source pass again without building the nodes, 2-4 s saved); a failure never is.
+    building: called (no arguments) before the nodes are built, when they are.
+    Building the nodes compiles their kernels into numba's cache (ship_plant.jit), which the
+    node processes then load: a pass is remembered with the kernels' cache files and holds
+    only while they all exist.  Otherwise (a fresh clone, another NUMBA_CACHE_DIR, a cleaned
+    cache) the nodes would each compile at start, up to a minute on two cores, and the plant
+    would give up on them after startup_timeout: the check builds them again, compiling here.
     """
     overrides = overrides or {}
     check_finite(scenario, skip)
@@ -210,10 +225,12 @@ def validate(
     if use_cache and os.environ.get("SHIP_SIM_VALIDATE_CACHE", "1") != "0":
         with contextlib.suppress(OSError):
             key = cache_key(scenario, overrides, skip)
-            if (cache_dir() / key).exists():
+            if _kernels_cached(cache_dir() / key):
                 return
     import rclpy
 
+    if building is not None:
+        building()
     with tempfile.TemporaryDirectory() as scratch:
         for node_name in scenario.nodes:
             if node_name in skip:
@@ -235,6 +252,18 @@ def validate(
             finally:
                 context.try_shutdown()
     if key is not None:
+        from ship_plant.jit import cache_index_files
+
+        entry = {"scenario": str(scenario.path), "kernel_caches": cache_index_files()}
         with contextlib.suppress(OSError):
             cache_dir().mkdir(parents=True, exist_ok=True)
-            (cache_dir() / key).write_text(f"{scenario.path}\n")
+            (cache_dir() / key).write_text(json.dumps(entry, indent=1) + "\n")
+
+
+def _kernels_cached(entry_path: Path) -> bool:
+    """A remembered pass whose kernels' cache files all exist (validate)."""
+    try:
+        entry = json.loads(entry_path.read_text())
+        return all(Path(f).is_file() for f in entry["kernel_caches"])
+    except (OSError, ValueError, KeyError, TypeError):  # none, or of an older format: check again
+        return False

@@ -22,7 +22,7 @@ from pathlib import Path
 import numba
 from numba import njit
 
-from ship_plant.jit import SOURCES_DIGEST, KernelCache, sources_digest
+from ship_plant.jit import KERNELS, SOURCES_DIGEST, KernelCache, sources_digest
 
 HERE = Path(__file__).resolve().parent
 CONTROLLER_KERNEL_SOURCES = (
@@ -52,6 +52,7 @@ def kernel(function):
     """njit(cache=True, error_model="numpy") with ControllerKernelCache (ship_plant.jit.kernel's options)."""
     dispatcher = njit(error_model="numpy")(function)
     dispatcher._cache = ControllerKernelCache(dispatcher.py_func)
+    KERNELS.append(dispatcher)
     return dispatcher
 
 

@@ -52,6 +52,9 @@ def kernel_source_files() -> list[Path]:
 
 SOURCES_DIGEST = sources_digest(kernel_source_files())
 
+# every kernel of this process (kernel() and ship_controller.jit.kernel add theirs), for cache_index_files
+KERNELS: list = []
+
 
 class KernelCache(FunctionCache):
     """numba's on-disk function cache, its index key extended by SOURCES_DIGEST."""
@@ -64,4 +67,12 @@ def kernel(function):
     """njit(cache=True, error_model="numpy"), with the cache of KernelCache."""
     dispatcher = njit(error_model="numpy")(function)
     dispatcher._cache = KernelCache(dispatcher.py_func)  # what Dispatcher.enable_caching does
+    KERNELS.append(dispatcher)
     return dispatcher
+
+
+def cache_index_files() -> list[str]:
+    """The on-disk cache index of each kernel this process compiled or loaded (numba's file
+    that lists a function's cached machine code): where they all exist, a node process built
+    the same way loads its kernels instead of compiling them (ship_bringup.validate)."""
+    return sorted({d._cache._cache_file._index_path for d in KERNELS if d.signatures})
