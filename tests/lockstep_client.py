@@ -100,6 +100,12 @@ class LockstepClient:
     def spin_until(self, done: Callable[[], bool], timeout: float) -> bool:
         return spin_until(self.executor, done, timeout)
 
+    def spin_until_odometry(self, count: int, timeout: float = 10.0) -> bool:
+        """Handle what is in the reader until count odometry messages are in: after the plant
+        exited, every one it sent is here (acknowledged before it exited), but handling them
+        takes longer than a fixed spin under load (351 of 501 in 0.2 s, a CI run)."""
+        return self.spin_until(lambda: len(self.odom) >= count, timeout)
+
     def spin_for(self, seconds: float) -> None:
         end = time.monotonic() + seconds
         spin_until(self.executor, lambda: time.monotonic() >= end, seconds + 1.0)

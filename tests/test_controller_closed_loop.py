@@ -49,7 +49,7 @@ def test_controller_node_reproduces_the_in_process_loop_bit_for_bit(ros_context,
         )
         assert client.spin_until(lambda: plant.poll() is not None, 60.0), plant.last_lines()
         assert plant.wait(5.0) == 0, plant.last_lines()
-        client.spin_for(0.2)
+        client.spin_until_odometry(round(DURATION / DT) + 1)
         assert controller.poll() is None, controller.last_lines()
         over_dds = client.states()
     finally:

@@ -33,16 +33,21 @@ def client_factory(ros_context):
         c.close()
 
 
-def run_to_end(client, plant, timeout=30.0):
+def run_to_end(client, plant, timeout=30.0, odometry=None):
+    """Answer until the plant exits; then handle its last messages (odometry: how many it sent,
+    when known: a fixed spin misses some under load)."""
     assert client.spin_until(lambda: plant.poll() is not None, timeout), plant.last_lines()
-    client.spin_for(0.2)  # the last messages in flight
+    if odometry is None:
+        client.spin_for(0.2)
+    else:
+        client.spin_until_odometry(odometry)
     return plant.wait(5.0)
 
 
 def test_odometry_frames_and_strictly_increasing_stamps(start_node, client_factory):
     client = client_factory(constant(np.zeros(6)))
     plant = start_node("plant", plant_params(duration=2.0))
-    assert run_to_end(client, plant) == 0
+    assert run_to_end(client, plant, odometry=round(2.0 / DT) + 1) == 0
     assert len(client.odom) == round(2.0 / DT) + 1
     assert {m.header.frame_id for m in client.odom} == {"world_ned"}
     assert {m.child_frame_id for m in client.odom} == {"base_link_frd"}
@@ -75,7 +80,7 @@ def test_constant_surge_force_reaches_the_terminal_speed(start_node, client_fact
     u_terminal = (-d1 + math.sqrt(d1 * d1 + 4 * q1 * force)) / (2 * q1)
     client = client_factory(constant([force, 0, 0, 0, 0, 0]))
     plant = start_node("plant", plant_params(dt=0.5, substeps=50, duration=150.0, initial_pose=[0.0] * 6))
-    assert run_to_end(client, plant, timeout=60.0) == 0
+    assert run_to_end(client, plant, timeout=60.0, odometry=301) == 0
     assert client.states()[-1, 7] == pytest.approx(u_terminal, rel=1e-6)
 
 
@@ -89,7 +94,7 @@ def test_nan_wrench_is_rejected_and_counted_and_the_plant_goes_on(start_node, cl
 
     client = client_factory(answer)
     plant = start_node("plant", plant_params(duration=1.0))
-    assert run_to_end(client, plant) == 0
+    assert run_to_end(client, plant, odometry=21) == 0
     assert len(client.odom) == 21
     final = client.last_diagnostics()
     assert final["control_rejected"] == "1"
@@ -106,7 +111,7 @@ def test_client_that_stops_answering_meets_the_timeout_policy(start_node, client
     plant = start_node("plant", params)
     assert client.spin_until(lambda: client.odom and client.stamps_ns()[-1] >= 0.5e9, 20.0)
     start = time.monotonic()
-    code = run_to_end(client, plant, timeout=20.0)
+    code = run_to_end(client, plant, timeout=20.0, odometry=None if policy == "stop" else 21)
     assert time.monotonic() - start < 10.0
     log = plant.last_lines(200)
     assert "no wrench on /ship/control/wrench within 0.1 s, policy" in log
@@ -136,7 +141,7 @@ def test_two_runs_with_the_same_inputs_are_bit_identical(start_node, client_fact
         plant = start_node(
             "plant", plant_params(duration=2.0, initial_velocity=[1.0, 0.1, 0.0, 0.02, 0.0, 0.01])
         )
-        assert run_to_end(client, plant) == 0
+        assert run_to_end(client, plant, odometry=41) == 0
         runs.append((client.stamps_ns(), client.states()))
         client.close()
     assert runs[0][0] == runs[1][0]
@@ -156,7 +161,7 @@ def test_real_time_mode_steps_on_the_wall_clock_and_zeroes_stale_wrenches(start_
     plant = start_node(
         "plant", plant_params(dt=0.02, duration=3.0, time_mode="realtime", staleness_limit=0.3)
     )
-    assert run_to_end(client, plant, timeout=30.0) == 0
+    assert run_to_end(client, plant, timeout=30.0, odometry=151) == 0
     elapsed = time.monotonic() - start
     assert 3.0 <= elapsed < 20.0  # real time: no faster than the wall clock
     assert client.stamps_ns()[-1] == 3_000_000_000  # /clock went on without answers
@@ -181,7 +186,7 @@ def test_two_ships_share_one_graph_by_namespace(ros_context, start_node):
             for client in clients.values():  # both answer, side by side
                 client.spin_for(0.005)
         for client in clients.values():
-            client.spin_for(0.2)
+            client.spin_until_odometry(21)
         assert all(p.wait(5.0) == 0 for p in plants.values())
         for ns, client in clients.items():
             assert len(client.odom) == 21, ns

@@ -121,9 +121,7 @@ def test_a_path_group_over_dds_reproduces_the_in_process_loop_bit_for_bit(ros_co
         )
         assert client.spin_until(lambda: plant.poll() is not None, 60.0), plant.last_lines()
         assert plant.wait(5.0) == 0, plant.last_lines()
-        # every odometry the plant sent is in this client's reader (acknowledged before the plant
-        # exited); handling them may take longer than a fixed spin under load (351 of 501 in 0.2 s)
-        client.spin_until(lambda: len(client.stamps_ns()) >= 501, 10.0)
+        client.spin_until_odometry(501)
         assert controller.poll() is None, controller.last_lines()
         over_dds = client.states()
     finally:
