@@ -12,7 +12,7 @@
   <exec_depend>ship_recorder</exec_depend>
   <exec_depend>ship_analysis</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>  <!-- ship-sim node: the plant's final /diagnostics -->
+  <exec_depend>diagnostic_msgs</exec_depend>  <!-- the progress bar and ship-sim node: the plant's /diagnostics -->
   <!-- the runner starts these packages' nodes as processes (python -m), it imports none -->
   <exec_depend>ship_plant</exec_depend>
   <exec_depend>ship_controller</exec_depend>

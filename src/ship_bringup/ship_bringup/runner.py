@@ -46,7 +46,7 @@ class RunResult:
     failures: dict[str, str] = field(default_factory=dict)  # node -> why, with its last log lines
     wall_time: float = 0.0
     real_time_factor: float | None = None  # simulated s per wall s while stepping
-    sim_time: float = 0.0  # the latest /clock the runner heard, s
+    sim_time: float = 0.0  # the latest simulated time the runner heard (the plant's /diagnostics), s
     duration: float = 0.0  # the plant's duration, s (0: until shut down)
     interrupted: str | None = None  # the signal that stopped the run (SIGINT, SIGTERM, SIGHUP)
     recovered: str | None = None  # what recover_bag rebuilt of a bag the recorder left unfinished
@@ -151,7 +151,7 @@ def run(
             )
         out_existed = out_dir.exists()
         create_out_dir(out_dir)
-        # The /clock listener costs the runner 0.25 s (rclpy, a participant): built while the fork
+        # The progress listener costs the runner 0.25 s (rclpy, a participant): built while the fork
         # server preloads, or else once the node processes are started, not before them.
         monitor = ProgressMonitor(lock.domain_id, result.duration, show=progress) if server else None
         ended_by_themselves: set[str] = set()
@@ -191,7 +191,7 @@ def run(
             ended_by_themselves = {name for name, p in processes.items() if p.poll() is not None}
             if monitor is not None:
                 with contextlib.suppress(Exception):
-                    monitor.poll(0.05)  # the last /clock of a plant that just exited
+                    monitor.poll(0.05)  # the final /diagnostics of a plant that just exited
                 result.sim_time = monitor.sim_time
                 result.real_time_factor = monitor.close()
             # The plant first, then its clients together; the recorder last: it takes its queue
@@ -680,13 +680,19 @@ def _duration(scenario: Scenario, duration: float | None) -> float:
 
 
 class ProgressMonitor:
-    """A progress bar on stderr from the run's /clock: simulated time, real-time factor."""
+    """A progress bar on stderr from the plant's /diagnostics: simulated time, real-time factor.
+
+    The plant publishes /diagnostics once a simulated second (diagnostics_period) and at its
+    end, stamped with its simulated time; /clock it publishes every step, and every reader of
+    /clock in another process costs each of its publishes 60-130 us and a wake-up of that
+    process (docs/performance.md): a progress bar does not need a hundred updates a second.
+    """
 
     def __init__(self, domain_id: int, duration: float, show: bool = True) -> None:
         import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import QoSProfile, ReliabilityPolicy
-        from rosgraph_msgs.msg import Clock
 
         self.duration, self.show = duration, show
         self.context = rclpy.Context()
@@ -695,20 +701,23 @@ class ProgressMonitor:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.sim_time = 0.0
-        self.last_wall = 0.0  # monotonic time the latest /clock arrived
-        self.first: tuple[float, float] | None = None  # (wall, sim) at the first /clock
-        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
-        self.node.create_subscription(Clock, "/clock", self._on_clock, qos)
+        self.last_wall = 0.0  # monotonic time the latest plant's /diagnostics arrived
+        self.first: tuple[float, float] | None = None  # (wall, sim) at the first of them
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, qos)
         self.last_print = 0.0
 
-    def _on_clock(self, msg) -> None:
-        self.sim_time = msg.clock.sec + msg.clock.nanosec * 1e-9
+    def _on_diagnostics(self, msg) -> None:
+        if not any(s.hardware_id == "ship_plant" for s in msg.status):
+            return  # another node's diagnostics
+        self.sim_time = max(self.sim_time, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
         self.last_wall = time.monotonic()
         if self.first is None:
             self.first = (self.last_wall, self.sim_time)
 
     def rate(self) -> float | None:
-        """Simulated over wall time between the first and the latest /clock (not start-up, not shut-down)."""
+        """Simulated over wall time between the plant's first and latest /diagnostics (not start-up,
+        not shut-down)."""
         if self.first is None or self.last_wall - self.first[0] < 1e-3:
             return None
         return (self.sim_time - self.first[1]) / (self.last_wall - self.first[0])
@@ -727,7 +736,7 @@ class ProgressMonitor:
         fraction = min(1.0, self.sim_time / self.duration) if self.duration > 0 else 0.0
         bar = "#" * int(30 * fraction) + "." * (30 - int(30 * fraction))
         rate = self.rate()
-        rtf = f"{rate:6.1f}x real time" if rate is not None else "waiting for /clock"
+        rtf = f"{rate:6.1f}x real time" if rate is not None else "waiting for the plant"
         sys.stderr.write(f"\r[{bar}] {self.sim_time:8.2f} / {self.duration:.2f} s  {rtf}")
         if final:
             sys.stderr.write("\n")
