@@ -35,8 +35,12 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.subscription import Subscription
+from rclpy.type_support import check_is_valid_msg_type
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
@@ -183,9 +187,14 @@ PARAMETER_EVENTS = "/parameter_events"
 PARAMETER_EVENT_TYPE = "rcl_interfaces/msg/ParameterEvent"
 
 
+def _untaken(_raw: bytes) -> None:
+    """The callback of a reader no executor services (RecorderNode._reader): never called."""
+
+
 class RecorderNode(Node):
     def __init__(self, **node_options) -> None:
         super().__init__("recorder", namespace=DEFAULT_NAMESPACE, **node_options)
+        self._readers: list[Subscription] = []  # the recorded topics' subscriptions (_reader)
         d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
         output = d("output_dir", "", "folder of the bag to write (must not exist)")
         storage = d("storage", "mcap", "rosbag2 storage: mcap (Jazzy's default) or sqlite3", choices=STORAGES)
@@ -261,7 +270,6 @@ class RecorderNode(Node):
         else:
             self.bag = _Sqlite3Bag(self.path, self.typestore, chunk_wall)
         self.exit_code = 0
-        self.leftovers_taken = 0  # messages the executor left in the readers (take_leftovers)
         self.topics: dict[str, _Topic] = {}
         self.rejected: dict[tuple[str, str], int] = {}  # (topic, reason) -> messages not written as sent
         self._last_log: dict[tuple[str, str], float] = {}
@@ -311,10 +319,34 @@ class RecorderNode(Node):
         if self.live is not None:
             self.live.add_channel(name, msgtype)
         self.topics[name] = entry
-        entry.subscription = self.create_subscription(
-            message_class(msgtype), name, lambda raw: self._on_message(entry, raw), qos, raw=True
-        )
+        entry.subscription = self._reader(message_class(msgtype), name, qos)
         return True
+
+    def _reader(self, msg_class: type, name: str, qos: QoSProfile) -> Subscription:
+        """A subscription of this node that no executor services: its messages wait in the reader
+        until take_leftovers takes them, every 0.1 s and at the end.
+
+        Taken one by one by the executor, each message woke the recorder (DDS's listener thread,
+        then the executor): on two cores those wake-ups took the lockstep's core, at every one
+        of the 6-8 messages of a step (docs/performance.md).  Built as Node.create_subscription
+        builds one, but not added to the node's list, which is what executors service (so it is
+        destroyed here, in destroy_node); the graph lists it as the recorder's, as before.
+        """
+        check_is_valid_msg_type(msg_class)  # imports the type support, as create_subscription does
+        with self.handle:
+            handle = _rclpy.Subscription(self.handle, msg_class, name, qos.get_c_qos_profile())
+        reader = Subscription(
+            handle,
+            msg_class,
+            name,
+            _untaken,
+            self.default_callback_group,
+            qos,
+            True,
+            SubscriptionEventCallbacks(),
+        )
+        self._readers.append(reader)
+        return reader
 
     def add_extra_topic(self, topic: str, msgtype: str, offered_qos_profiles=()) -> _Topic:
         """A connection for messages the recorder writes itself (frames, markers: ship_recorder.frames).
@@ -382,13 +414,8 @@ class RecorderNode(Node):
         )
 
     def take_leftovers(self) -> int:
-        """Take what is still queued in every subscription, as the executor would have.
-
-        Measured here: with rclpy 7.1's EventsExecutor a burst can leave messages in a
-        reader with no event to take them (/clock stuck at 0.22 s of a 3 s burst while
-        odom was complete), so they came only with later messages, or never.  Taking from
-        the reader keeps each topic in order; the executor then finds nothing to take.
-        """
+        """Take what is queued in every subscription (no executor takes them: _reader), each
+        topic in order; the count taken."""
         taken = 0
         for entry in list(self.topics.values()):
             sub = entry.subscription
@@ -397,7 +424,6 @@ class RecorderNode(Node):
             while (got := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
                 self._on_message(entry, got[0])
                 taken += 1
-        self.leftovers_taken += taken
         return taken
 
     def _check_publishers(self) -> None:
@@ -516,6 +542,9 @@ class RecorderNode(Node):
 
     def destroy_node(self) -> None:
         self.close_bag()
+        for reader in self._readers:
+            reader.destroy()
+        self._readers.clear()
         total = sum(t.written for t in self.topics.values())
         per_topic = ", ".join(f"{t.name} {t.written}" for t in self.topics.values())
         rejected = ", ".join(f"{topic} {n} {reason}" for (topic, reason), n in self.rejected.items())
@@ -525,8 +554,6 @@ class RecorderNode(Node):
             print(f"recorder: {state} {self.path}: {total} messages ({per_topic})", flush=True)
             if rejected:
                 print(f"recorder: not written as sent: {rejected}", flush=True)
-            if self.leftovers_taken:
-                print(f"recorder: {self.leftovers_taken} messages taken past the executor", flush=True)
         super().destroy_node()
 
 
