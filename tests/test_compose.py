@@ -41,6 +41,13 @@ def _graph_probe(seen: dict):
                         )
                         for topic, _ in topics
                     },
+                    "subscribers": {
+                        topic: sorted(
+                            f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                            for i in node.get_subscriptions_info_by_topic(topic)
+                        )
+                        for topic, _ in topics
+                    },
                 }
 
             def settled():  # every node listed, and the listing the same twice 0.2 s apart
@@ -77,6 +84,13 @@ def test_composed_graph_looks_the_same_and_records_the_same_bag(tmp_path):
     assert (tmp_path / "lockstep" / "logs" / "recorder.log").exists()  # the recorder: its own process
     assert not (tmp_path / "lockstep" / "logs" / "plant.log").exists()
     processes = graphs["processes"]
+    # /clock's readers: the recorder (its readers listed as its own, though no executor takes
+    # them) and this test's probe; not the runner's progress bar, which reads /diagnostics
+    clock_readers = processes["subscribers"]["/clock"]
+    assert "/ship/recorder" in clock_readers and f"/{RUNNER_LISTENER}" not in clock_readers, clock_readers
+    assert f"/{RUNNER_LISTENER}" in processes["subscribers"]["/diagnostics"]
+    for topic in ("/ship/odom", "/ship/control/wrench", "/ship/disturbance/analysis"):
+        assert "/ship/recorder" in processes["subscribers"][topic], topic
     # the simulation, message for message; /diagnostics is status (matched-publisher counts,
     # when a node's first report reached the recorder), not simulation output, as in
     # test_faults and test_forkserver: under load (6 on 2 cores) it once differed at 1 s
