@@ -31,9 +31,10 @@ TEST_WORKERS ?= 3
 # A DDS test that fails is run again (pytest-rerunfailures; -rR names every rerun in the summary):
 # in two clean-clone runs of the 658 tests on a loaded 2-core machine, three failed once
 # each (one since fixed, one reworded, one not understood: see the README).
+# --durations=20: the slowest tests in every log, to keep CI within its 25 minutes.
 TEST_RERUNS ?= 2
 test: $(STAMP)
-	@$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile --reruns $(TEST_RERUNS) -rR; rc=$$?; \
+	@$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile --reruns $(TEST_RERUNS) -rR --durations=20; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests" >&2; fi; exit $$rc
 
 # ruff, then the packages' layers (import-linter's contracts in pyproject.toml: docs/architecture.md).
