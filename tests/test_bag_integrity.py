@@ -11,12 +11,14 @@ from __future__ import annotations
 import io
 import os
 import shutil
+import struct
 import subprocess
 import sys
 from collections import Counter
 from pathlib import Path
 
 import pytest
+from mcap.opcode import Opcode
 from mcap.reader import make_reader
 from mcap.records import Chunk, Message
 from mcap.stream_reader import StreamReader, breakup_chunk
@@ -69,8 +71,27 @@ def chunks_of(mcap_file: Path) -> list[dict]:
             assert isinstance(chunk, Chunk)
             records = breakup_chunk(chunk, validate_crc=True)
             counts = Counter(topics[r.channel_id] for r in records if isinstance(r, Message))
-            out.append({"offset": index.chunk_start_offset, "length": index.chunk_length, "messages": counts})
+            out.append(
+                {
+                    "offset": index.chunk_start_offset,
+                    "length": index.chunk_length,
+                    "messages": counts,
+                    "message_records": _message_records(index.chunk_start_offset, chunk),
+                }
+            )
     return out
+
+
+def _message_records(offset: int, chunk: Chunk) -> tuple[int, int]:
+    """Where in the file the chunk's message records are (from its first message record to its
+    end): the schema and channel records come first, in the first chunk (as rosbag2 writes them)."""
+    # opcode, length; start, end time; uncompressed size and crc; compression; records length
+    records_at = offset + 1 + 8 + 8 + 8 + 8 + 4 + 4 + len(chunk.compression) + 8
+    position = 0
+    while chunk.data[position] != Opcode.MESSAGE:
+        (length,) = struct.unpack_from("<Q", chunk.data, position + 1)
+        position += 1 + 8 + length
+    return records_at + position, records_at + len(chunk.data)
 
 
 def copy_bag(real_bag: Path, tmp_path: Path) -> tuple[Path, Path]:
@@ -129,8 +150,9 @@ def test_recover_skips_a_corrupt_chunk_and_keeps_every_intact_one(real_bag, tmp_
             f.truncate(data_end + 600)  # some message index records of the last chunk stay
         (bag / "metadata.yaml").unlink()
     chunk = chunks[lost]
-    # a byte in the middle of the chunk's records, or the high byte of its record length
-    flip(mcap_file, chunk["offset"] + chunk["length"] // 2 if where == "records" else chunk["offset"] + 8)
+    # a byte in the middle of the chunk's message records, or the high byte of its record length
+    first, end = chunk["message_records"]
+    flip(mcap_file, (first + end) // 2 if where == "records" else chunk["offset"] + 8)
     done = ship_sim("recover", str(bag))
     assert done.returncode == 0, done.stderr
     assert "already complete" not in done.stdout and "Traceback" not in done.stderr, done.stdout
