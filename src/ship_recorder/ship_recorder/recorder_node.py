@@ -27,6 +27,7 @@ as soon as the recorder hears odom.  SIGINT or SIGTERM closes the bag cleanly.
 
 from __future__ import annotations
 
+import heapq
 import importlib
 import math
 import signal
@@ -120,6 +121,9 @@ def message_stamp(msg, msgtype: str) -> tuple[bool, int | None]:
             if not math.isfinite(value) or not 0.0 <= value < TIME_MAX_SEC:
                 return True, None
             return True, round(value * NS_PER_S)
+    if msgtype == "std_msgs/msg/UInt64MultiArray":  # ship_sensors' sensors/delivered: [t_ns, counts]
+        if msg.layout.dim and msg.layout.dim[0].label.startswith("t_ns") and len(msg.data):
+            return True, stamp_ns(*divmod(int(msg.data[0]), NS_PER_S))
     return False, None
 
 
@@ -414,16 +418,25 @@ class RecorderNode(Node):
         )
 
     def take_leftovers(self) -> int:
-        """Take what is queued in every subscription (no executor takes them: _reader), each
-        topic in order; the count taken."""
-        taken = 0
-        for entry in list(self.topics.values()):
+        """Take what is queued in every subscription (no executor takes them: _reader) and write
+        it in the order of the messages' stamps (each topic in its own order, ties in the order
+        of the topics): a bag written a tenth of a second at a time is written as in time, so its
+        chunks hold consecutive stretches of the run as when each message came alone.  The
+        count taken."""
+        queued = []
+        for order, entry in enumerate(list(self.topics.values())):
             sub = entry.subscription
             if sub is None:
                 continue
+            ready = []
             while (got := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
-                self._on_message(entry, got[0])
-                taken += 1
+                if (decoded := self._decoded(entry, got[0])) is not None:
+                    ready.append((decoded[0], order, len(ready), entry, got[0], decoded[1]))
+            queued.append(ready)
+        taken = 0
+        for stamp, _, _, entry, raw, msg in heapq.merge(*queued, key=lambda m: m[:3]):
+            self._store(entry, stamp, raw, msg)
+            taken += 1
         return taken
 
     def _check_publishers(self) -> None:
@@ -465,7 +478,9 @@ class RecorderNode(Node):
             self._last_log[key] = now
             self.get_logger().warning(f"{entry.name}: {detail} ({self.rejected[key]} so far: {reason})")
 
-    def _on_message(self, entry: _Topic, raw: bytes) -> None:
+    def _decoded(self, entry: _Topic, raw: bytes) -> tuple[int, object] | None:
+        """(bag stamp, message) of a message taken on entry's topic, or None if it is not written
+        (refused, malformed or not a parameter change: counted and logged in _reject)."""
         try:
             if entry.sole and not self._sole_source(entry):
                 others = ", ".join(
@@ -475,14 +490,14 @@ class RecorderNode(Node):
                 self._reject(
                     entry, "refused", f"not written: only the plant may publish here; publishers: {others}"
                 )
-                return
+                return None
             try:
                 msg = self.typestore.deserialize_cdr(raw, entry.msgtype)
             except Exception as exc:
                 self._reject(entry, "malformed", f"not written: does not decode as {entry.msgtype}: {exc}")
-                return
+                return None
             if entry.name == PARAMETER_EVENTS and not (msg.changed_parameters or msg.deleted_parameters):
-                return  # a node declaring its parameters at start: not a change
+                return None  # a node declaring its parameters at start: not a change
             stamped, stamp = message_stamp(msg, entry.msgtype)
             if stamp is None:
                 if stamped:
@@ -490,6 +505,14 @@ class RecorderNode(Node):
                 stamp = self.latest_stamp_ns
             else:
                 self.latest_stamp_ns = max(self.latest_stamp_ns, stamp)
+            return stamp, msg
+        except Exception as exc:  # nothing a publisher sends may stop the recorder
+            self._reject(entry, "error", f"not decoded: {type(exc).__name__}: {exc}")
+            return None
+
+    def _store(self, entry: _Topic, stamp: int, raw: bytes, msg) -> None:
+        """Write a decoded message at its bag stamp (and the odometry's /tf with it)."""
+        try:
             if self._write(entry, stamp, raw) and entry.name == self.odom_name:
                 for topic, frame_raw in self.frames.on_odometry(raw, msg):
                     self._write(self.frame_entries[topic], stamp, frame_raw)
