@@ -23,7 +23,9 @@ sweep's flock on DIR/.sweep.lock: one process writes DIR).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import copy
+import dataclasses
 import json
 import math
 import os
@@ -33,6 +35,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
+
+from .tuning import Tune, TuneError, parse_tune
 
 CONTROLLERS = ("udwadia_kalaba", "los_pid", "los_ismc", "backstepping", "dp_pid")
 PATH_LAWS = ("los_pid", "los_ismc", "backstepping")
@@ -57,7 +61,10 @@ PAPER_COMPENSATION = {
     "alpha0": 0.01,
     "epsilon": 0.01,
 }
-KEYS = {"duration", "seeds", "seed", "corridor", "controllers", "tasks", "conditions"}
+KEYS = {"duration", "seeds", "seed", "corridor", "controllers", "tasks", "conditions", "tune"}
+TUNED = " (tuned)"  # a tuned baseline's rows: "los_pid (tuned)", the tune's gains on the scored seeds
+TUNE = "tune"  # DIR/tune/results: the training runs (parts, as the scored runs'); DIR/tuned_gains.yaml
+TUNED_GAINS = "tuned_gains.yaml"
 CONDITION_KEYS = {"plant", "disturbance", "actuators"}
 # actuators: true: the plant's control_input actuators (the catamaran's set); each controller
 # allocates its force to them (Udwadia-Kalaba: actuation.mode constraints, roll last, as
@@ -127,6 +134,7 @@ class Benchmark:
     tasks: dict[str, Task]
     conditions: dict[str, dict[str, dict]]
     actuated: frozenset = frozenset()  # the conditions through real actuators (over DDS)
+    tune: Tune | None = None  # the automatic tune (ship_sweep.tuning), or None
 
 
 def _number(where: str, value, low: float, integer: bool = False):
@@ -217,6 +225,18 @@ def load_benchmark(file: Path, seeds: int | None = None) -> Benchmark:
         if "seed" in spec.get("disturbance", {}):
             raise BenchmarkError(f"{at}.disturbance.seed: the seeds are the benchmark's (seed, seeds)")
         conditions[str(name)] = {k: dict(v) for k, v in spec.items()}
+    try:
+        tune = parse_tune(
+            data.get("tune"),
+            where,
+            list(controllers),
+            conditions,
+            frozenset(actuated),
+            range(first_seed, first_seed + n_seeds),
+            duration,
+        )
+    except TuneError as exc:
+        raise BenchmarkError(str(exc)) from exc
     bench = Benchmark(
         Path(file),
         duration,
@@ -227,6 +247,7 @@ def load_benchmark(file: Path, seeds: int | None = None) -> Benchmark:
         tasks,
         conditions,
         frozenset(actuated),
+        tune,
     )
     if not combinations(bench):
         raise BenchmarkError(f"{where}: controllers: none of them does any of the tasks")
@@ -345,41 +366,112 @@ def score_spec(bench: Benchmark, task: str) -> dict:
     return {"setpoint": t.setpoint, "corridor": bench.corridor}
 
 
-def plan(bench: Benchmark) -> list[list[dict]]:
+def _run(
+    bench: Benchmark,
+    index: int,
+    name: str,
+    task: str,
+    condition: str,
+    seed: int,
+    text: str,
+    controller: dict,
+    parameters: dict,
+    via: str = "in-process",
+) -> dict:
+    """One engine task: the scenario text, the seed and the controller node's own -p overrides."""
+    disturbed = "disturbance" in bench.conditions[condition]
+    return {
+        "index": index,
+        "draw": index,
+        "seed": seed,
+        "parameters": parameters,
+        "labels": {
+            "controller": name,
+            "label": _label(name),
+            "task": task,
+            "condition": condition,
+            "via": via,
+        },
+        "scenario_text": text,
+        "overrides": {"plant": {}, "controller": controller}
+        | ({"disturbance": {"seed": seed}} if disturbed else {}),
+        "score": score_spec(bench, task),
+    }
+
+
+def plan(
+    bench: Benchmark, tuned: dict[tuple[str, str], tuple[float, float]] | None = None
+) -> list[list[dict]]:
     """The engine's tasks, one chunk per controller x task: every condition's seeds stepped together
-    (one batch, one law of N ships: a batch gives each run what it gives alone, tested)."""
+    (one batch, one law of N ships: a batch gives each run what it gives alone, tested).
+
+    A tuned baseline (tune.controllers) has a second chunk, "NAME (tuned)": the same runs at the
+    tune's point of (controller, task) in tuned (bandwidth, damping factors; missing: the rule's),
+    its indices right after its rule runs'.  The indices do not depend on tuned, so a resumed
+    benchmark knows which runs it has before its tune is done."""
+    from .tuning import pairs_at
+
+    tuned = tuned or {}
     chunks: dict[tuple[str, str], list[dict]] = {}
     index = 0
     for controller, task, condition in combinations(bench):
         if condition in bench.actuated:  # over DDS (actuated_jobs): the engine steps the ideal wrench
             continue
         text = dump(scenario_of(bench, controller, task, condition))
-        disturbed = "disturbance" in bench.conditions[condition]
-        chunk = chunks.setdefault((controller, task), [])
-        for seed in seeds_of(bench, condition):
-            overrides = {"plant": {}, "controller": {}} | (
-                {"disturbance": {"seed": seed}} if disturbed else {}
-            )
-            chunk.append(
-                {
-                    "index": index,
-                    "draw": index,
-                    "seed": seed,
-                    "parameters": {},
-                    "labels": {
-                        "controller": controller,
-                        "label": _label(controller),
-                        "task": task,
-                        "condition": condition,
-                        "via": "in-process",
-                    },
-                    "scenario_text": text,
-                    "overrides": overrides,
-                    "score": score_spec(bench, task),
-                }
-            )
-            index += 1
+        names = [(controller, None)]
+        if bench.tune is not None and controller in bench.tune.controllers:
+            names.append((controller + TUNED, tuned.get((controller, task), (1.0, 1.0))))
+        for name, point in names:
+            section = controller_section(controller, bench.tasks[task])
+            overrides = pairs_at(controller, section, *point) if point else {}
+            parameters = {"bandwidth": point[0], "damping": point[1]} if point else {}
+            chunk = chunks.setdefault((name, task), [])
+            for seed in seeds_of(bench, condition):
+                chunk.append(_run(bench, index, name, task, condition, seed, text, overrides, parameters))
+                index += 1
     return list(chunks.values())
+
+
+def tune_plan(bench: Benchmark) -> list[list[dict]]:
+    """The tune's training runs (DIR/tune), one chunk per tuned controller x task: every grid point x
+    tune condition x training seed, stepped as one batch (each ship its own gains)."""
+    from .tuning import pairs_at
+
+    tune = bench.tune
+    if tune is None:
+        return []
+    short = dataclasses.replace(bench, duration=tune.duration)
+    chunks = []
+    index = 0
+    for task_name, task in bench.tasks.items():
+        for controller in tune.controllers:
+            if not applies(controller, task):
+                continue
+            section = controller_section(controller, task)
+            chunk = []
+            for condition in tune.conditions:
+                text = dump(scenario_of(short, controller, task_name, condition))
+                for point in tune.points():
+                    parameters = {"bandwidth": point[0], "damping": point[1]}
+                    for seed in tune.seeds:
+                        overrides = pairs_at(controller, section, *point)
+                        chunk.append(
+                            _run(
+                                short,
+                                index,
+                                controller,
+                                task_name,
+                                condition,
+                                seed,
+                                text,
+                                overrides,
+                                parameters,
+                                via=TUNE,
+                            )
+                        )
+                        index += 1
+            chunks.append(chunk)
+    return chunks
 
 
 def check(bench: Benchmark, chunks: list[list[dict]]) -> None:
@@ -405,6 +497,10 @@ def check(bench: Benchmark, chunks: list[list[dict]]) -> None:
                     ),
                 },
             )
+        for chunk in tune_plan(bench):  # the tune's largest gains (the last point of the grid)
+            last = chunk[-1]
+            labels = last["labels"]
+            firsts.setdefault((labels["controller"], labels["task"], f"{labels['condition']}, tune"), last)
         for task in firsts.values():
             labels = task["labels"]
             try:
@@ -420,31 +516,123 @@ def check(bench: Benchmark, chunks: list[list[dict]]) -> None:
 # ---- running -----------------------------------------------------------------------------
 
 
-def run_in_process(
-    chunks: list[list[dict]], scheduler: str | None, workers: int, out: Path | None = None
-) -> list[dict]:
-    """The chunks on Dask; with out, each chunk's rows written as a part (DIR/results) as it completes."""
-    from distributed import as_completed
+@contextlib.contextmanager
+def dask_client(scheduler: str | None, workers: int):
+    """One Dask client (a running scheduler's, or a LocalCluster) for the tune and the scored runs."""
+    from .execution import _client
 
-    from .execution import _client, run_tasks, write_part
-
-    if not chunks:
-        return []
     client, cluster = _client(scheduler, workers)
-    parent = None if scheduler else os.getpid()
-    rows: list[dict] = []
     try:
-        futures = [client.submit(run_tasks, chunk, parent, True, pure=False) for chunk in chunks]
-        for future in as_completed(futures):
-            done = future.result()
-            if out is not None:
-                write_part(out, done)
-            rows += done
+        yield client
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def run_in_process(
+    chunks: list[list[dict]], client, scheduler: str | None, out: Path | None = None
+) -> list[dict]:
+    """The chunks on Dask; with out, each chunk's rows written as a part (out/results) as it completes."""
+    from distributed import as_completed
+
+    from .execution import run_tasks, write_part
+
+    if not chunks:
+        return []
+    parent = None if scheduler else os.getpid()
+    rows: list[dict] = []
+    futures = [client.submit(run_tasks, chunk, parent, True, pure=False) for chunk in chunks]
+    for future in as_completed(futures):
+        done = future.result()
+        if out is not None:
+            write_part(out, done)
+        rows += done
     return rows
+
+
+def _todo(chunks: list[list[dict]], done: set[int]) -> list[list[dict]]:
+    todo = [[t for t in chunk if t["index"] not in done] for chunk in chunks]
+    return [chunk for chunk in todo if chunk]
+
+
+def tune_results(bench: Benchmark, rows: list[dict]) -> dict[tuple[str, str], dict]:
+    """(controller, task) -> the tune's outcome from its training rows: the objective of every grid
+    point, the rule's and the tuned point's (tuning.best: the lowest, a tie keeps the rule)."""
+    from .tuning import best, objective
+
+    tune = bench.tune
+    by: dict[tuple[str, str], dict[tuple[float, float], list[dict]]] = {}
+    for r in rows:
+        point = (r["param.bandwidth"], r["param.damping"])
+        by.setdefault((r["controller"], r["task"]), {}).setdefault(point, []).append(r)
+    out = {}
+    for key, points in by.items():
+        values = {p: objective(points[p], tune.objective, tune.failure_penalty) for p in tune.points()}
+        chosen = best(values)
+        out[key] = {
+            "point": chosen,
+            "rule": values[(1.0, 1.0)],
+            "tuned": values[chosen],
+            "grid": values,
+            "failed": {
+                p: sum(bool(r.get("score.failed")) or r["status"] == "error" for r in points[p])
+                for p in tune.points()
+            },
+        }
+    return out
+
+
+def write_tuned_gains(bench: Benchmark, results: dict[tuple[str, str], dict], out: Path) -> Path:
+    """DIR/tuned_gains.yaml: per tuned controller x task the chosen factors, the pairs they give the
+    law, its own gains there, and the objective of the rule and of the tuned point on the training seeds."""
+    from .tuning import law_gains, lookup, pair_names, pairs_at
+
+    tune = bench.tune
+    doc = {
+        "objective": f"mean score.{tune.objective} over the training runs; a failed run counts "
+        f"{tune.failure_penalty:g}",
+        "conditions": list(tune.conditions),
+        "training_seeds": list(tune.seeds),
+        "duration_s": tune.duration,
+        "bandwidth": list(tune.bandwidth),
+        "damping": list(tune.damping),
+        "tuned": {},
+    }
+    for (controller, task), result in sorted(results.items()):
+        section = controller_section(controller, bench.tasks[task])
+        b, d = result["point"]
+        pairs = {name: lookup(section, name) for pair in pair_names(controller) for name in pair}
+        tuned_pairs = pairs_at(controller, section, b, d) or pairs  # {} at the rule: its own
+        tuned_section = _with_pairs(section, tuned_pairs)
+        doc["tuned"].setdefault(controller, {})[task] = {
+            "bandwidth": b,
+            "damping": d,
+            "rule_objective": result["rule"],
+            "tuned_objective": result["tuned"],
+            "rule_pairs": pairs,
+            "tuned_pairs": tuned_pairs,
+            "tuned_gains": law_gains(controller, tuned_section),
+            "grid": [
+                {"bandwidth": p[0], "damping": p[1], "objective": v, "failed": result["failed"][p]}
+                for p, v in result["grid"].items()
+            ],
+        }
+    path = out / TUNED_GAINS
+    path.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+    return path
+
+
+def _with_pairs(section: dict, pairs: dict[str, float]) -> dict:
+    """The controller section with the dotted parameters in pairs set (a copy)."""
+    out = copy.deepcopy(section)
+    for dotted, value in pairs.items():
+        *groups, key = dotted.split(".")
+        node = out
+        for g in groups:
+            node = node[g]
+        node[key] = value
+    return out
 
 
 def run_dds(
@@ -603,6 +791,10 @@ def _groups(rows: list[dict]) -> dict[tuple[str, str], dict[str, list[dict]]]:
 
 
 def _label(controller: str) -> str:
+    """A row's name in the table; tuned: "backstepping (stand-in for [37], tuned)"."""
+    if controller.endswith(TUNED):
+        base = LABELS.get(controller[: -len(TUNED)], controller[: -len(TUNED)])
+        return base[:-1] + ", tuned)" if base.endswith(")") else base + TUNED
     return LABELS.get(controller, controller)
 
 
@@ -750,10 +942,10 @@ def figures(rows: list[dict], bench: Benchmark, out: Path) -> list[Path]:
         conditions = [k for (t, k) in groups if t == task_name]  # as first seen: ideal, then actuated
         pair = [
             c
-            for c in ("udwadia_kalaba", "backstepping")
+            for c in ("udwadia_kalaba", "backstepping", "backstepping" + TUNED)
             if any(c in groups[(task_name, k)] for k in conditions)
         ]
-        if not task.path or not conditions or len(pair) < 2:
+        if not task.path or not conditions or len(pair) < 2 or "udwadia_kalaba" not in pair:
             continue
         fig, axes = plt.subplots(1, len(conditions), figsize=(6 * len(conditions), 4), squeeze=False)
         for ax, condition in zip(axes[0], conditions, strict=True):
@@ -946,17 +1138,39 @@ def main(args) -> int:
             (out / SAVED).write_text(json.dumps(saved, indent=1), encoding="utf-8")
         for tmp in (out / "results").glob(".part-*.tmp") if (out / "results").exists() else []:
             tmp.unlink()  # a part a kill left half written is no result
+        for tmp in (out / TUNE / "results").glob(".part-*.tmp") if (out / TUNE / "results").exists() else []:
+            tmp.unlink()
         done = {r["index"] for r in read_rows(out)}
-        todo = [[t for t in chunk if t["index"] not in done] for chunk in chunks]
-        todo = [chunk for chunk in todo if chunk]
+        training = tune_plan(bench)
+        tune_done = {r["index"] for r in read_rows(out / TUNE)}
+        tune_todo = _todo(training, tune_done)
         runs = sum(len(c) for c in chunks)
-        print(
-            f"ship-sim benchmark: {sum(len(c) for c in todo)} of {runs} runs in-process on Dask "
-            f"({len(todo)} controller x task batches)" + (f"; {len(done)} rows kept" if args.resume else ""),
-            file=sys.stderr,
-            flush=True,
-        )
-        run_in_process(todo, args.scheduler, args.workers, out)
+        with contextlib.ExitStack() as stack:
+            client = None
+            if tune_todo or _todo(chunks, done):
+                client = stack.enter_context(dask_client(args.scheduler, args.workers))
+            if training:
+                print(
+                    f"ship-sim benchmark: tune: {sum(len(c) for c in tune_todo)} of "
+                    f"{sum(len(c) for c in training)} training runs (seeds "
+                    f"{', '.join(map(str, bench.tune.seeds))}, never scored) in-process on Dask"
+                    + (f"; {len(tune_done)} kept" if args.resume else ""),
+                    file=sys.stderr,
+                    flush=True,
+                )
+                run_in_process(tune_todo, client, args.scheduler, out / TUNE)
+                results = tune_results(bench, read_rows(out / TUNE))
+                write_tuned_gains(bench, results, out)
+                chunks = plan(bench, {key: r["point"] for key, r in results.items()})
+            todo = _todo(chunks, done)
+            print(
+                f"ship-sim benchmark: {sum(len(c) for c in todo)} of {runs} runs in-process on Dask "
+                f"({len(todo)} controller x task batches)"
+                + (f"; {len(done)} rows kept" if args.resume else ""),
+                file=sys.stderr,
+                flush=True,
+            )
+            run_in_process(todo, client, args.scheduler, out)
         for name, program in programs:
             print(f"ship-sim benchmark: {program[-1]} over DDS", file=sys.stderr, flush=True)
             run_dds(bench, name, program, out, runs, done, write=True)

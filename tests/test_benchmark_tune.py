@@ -1,0 +1,131 @@
+"""The benchmark's automatic tune (issue 22, "Fairness, written down"): a grid on training seeds
+that are never scored, its tuned rows beside the rule's, its refusals, and --resume.  Real runs
+of the engine, short: a circle of 4 s, two grid points, two training seeds."""
+
+from __future__ import annotations
+
+import argparse
+
+import pyarrow.parquet as pq
+import pytest
+import yaml
+from benchmark_cli import UNCERTAIN, cli
+
+from ship_sweep import benchmark, tuning
+from ship_sweep.execution import read_rows
+
+TUNED = (
+    "duration: 4.0\nseeds: 2\nseed: 7\ncorridor: 5.0\ncontrollers: [los_pid]\n"
+    "tasks:\n  circle: {scenario: circle_nominal}\nconditions:\n  nominal: {}\n" + UNCERTAIN + "tune:\n"
+    "  bandwidth: [1.0, 2.0]\n  damping: [1.0]\n  seeds: [3, 4]\n"
+)
+
+
+def test_tune_end_to_end_and_resume(tmp_path):
+    file = tmp_path / "tuned.yaml"
+    file.write_text(TUNED)
+    out = tmp_path / "out"
+    done = cli(str(file), "--out", str(out), "--workers", "2")
+    assert done.returncode == 0, done.stderr[-3000:]
+    rows = pq.read_table(out / "rows.parquet").to_pylist()
+    # the training seeds are the tune's only, never scored
+    assert {r["seed"] for r in rows} == {0, 7, 8}
+    training = read_rows(out / benchmark.TUNE)
+    assert sorted({r["seed"] for r in training}) == [3, 4]
+    assert {(r["param.bandwidth"], r["param.damping"]) for r in training} == {(1.0, 1.0), (2.0, 1.0)}
+    assert all(r["condition"] == "uncertain" and r["status"] == "ok" for r in training)
+    runs = sorted((r["controller"], r["condition"], r["seed"]) for r in rows)
+    assert runs == sorted(
+        (c, k, s)
+        for c in ("los_pid", "los_pid (tuned)")
+        for k, s in (("nominal", 0), ("uncertain", 7), ("uncertain", 8))
+    )
+    # the rule is a point of the grid: the tuned objective on the training seeds is never above it
+    doc = yaml.safe_load((out / benchmark.TUNED_GAINS).read_text())
+    result = doc["tuned"]["los_pid"]["circle"]
+    assert result["tuned_objective"] <= result["rule_objective"]
+    at_rule = [r for r in training if r["param.bandwidth"] == 1.0]
+    assert result["rule_objective"] == tuning.objective(at_rule, "cross_track_late_rms", 1000.0)
+    assert result["rule_pairs"] == {
+        "path.alpha": 1.0,
+        "path.beta": 2.0,
+        "path.heading_alpha": 1.0,
+        "path.heading_beta": 2.0,
+    }
+    b = result["bandwidth"]
+    assert result["tuned_pairs"]["path.alpha"] == b * b * 1.0
+    # the tuned rows ran at the chosen point, the rule rows at the rule (no parameters)
+    for r in rows:
+        if r["controller"] == "los_pid (tuned)":
+            assert (r["param.bandwidth"], r["param.damping"]) == (b, result["damping"])
+        else:
+            assert r.get("param.bandwidth") is None
+    table = (out / "table.md").read_text()
+    lines = [line for line in table.splitlines() if "| los_pid (tuned) |" in line]
+    assert len(lines) == 2 and {line.split(" | ")[1] for line in lines} == {"nominal", "uncertain"}, table
+    # --resume after a kill: one training part and one scored part gone; the rest is kept, the
+    # tune's choice comes back the same (the engine is deterministic) and so does the table
+    gains = (out / benchmark.TUNED_GAINS).read_text()
+    for folder in (out / benchmark.TUNE / "results", out / "results"):
+        sorted(folder.glob("part-*.parquet"))[-1].unlink()
+    (out / benchmark.TUNED_GAINS).unlink()
+    again = cli(str(out), "--resume")
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert "kept" in again.stderr
+    assert (out / benchmark.TUNED_GAINS).read_text() == gains
+    assert (out / "table.md").read_text() == table
+
+
+BAD_TUNES = [
+    ("  seeds: [8]\n", "tune.seeds: 8 also scored"),
+    ("  seeds: [3]\n  grid: 4\n", "tune: unknown field(s) grid"),
+    ("  controllers: [udwadia_kalaba]\n", "tune.controllers[0]: 'udwadia_kalaba'"),
+    ("  conditions: [nominal]\n", "tune.conditions[0]: 'nominal' has no disturbance"),
+    ("  bandwidth: [0.5, -1]\n", "tune.bandwidth[1]: must be a positive number"),
+    ("  objective: energy\n", "tune.objective: 'energy'"),
+    ("  duration: 0\n", "tune.duration: must be >= 0.01"),
+]
+
+
+@pytest.mark.parametrize(("text", "fault"), BAD_TUNES, ids=[f"bad{i}" for i in range(len(BAD_TUNES))])
+def test_bad_tune_fields_are_refused_in_one_line(tmp_path, capsys, text, fault):
+    file = tmp_path / "bad.yaml"
+    file.write_text(TUNED.split("tune:\n")[0] + "tune:\n" + text)
+    out = tmp_path / "out"
+    args = argparse.Namespace(file=file, out=out, seeds=None, scheduler=None, workers=1, node=[])
+    assert benchmark.main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("ship-sim benchmark: "), err
+    assert fault in err[0], err[0]
+    assert not out.exists()
+
+
+def test_seeds_option_overlapping_the_training_seeds_is_refused(tmp_path, capsys):
+    """--seeds 20 scores 7 .. 26: the training seed 9 would be scored."""
+    file = tmp_path / "b.yaml"
+    file.write_text(TUNED.replace("seeds: [3, 4]", "seeds: [9]"))
+    args = argparse.Namespace(file=file, out=tmp_path / "out", seeds=20, scheduler=None, workers=1, node=[])
+    assert benchmark.main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "tune.seeds: 9 also scored" in err[0], err
+
+
+def test_the_grid_keeps_the_rule_first_and_on_ties():
+    tune = tuning.parse_tune(
+        {"bandwidth": [2.0, 0.5], "damping": [1.4]},
+        "b",
+        ["los_pid"],
+        {"u": {"disturbance": {}}},
+        frozenset(),
+        range(1, 3),
+        10.0,
+    )
+    assert tune.points()[0] == (1.0, 1.0) and len(tune.points()) == 3 * 2
+    assert tuning.best({(1.0, 1.0): 0.5, (2.0, 1.0): 0.5, (0.5, 1.0): float("nan")}) == (1.0, 1.0)
+    assert tuning.best({(1.0, 1.0): 0.5, (2.0, 1.0): 0.25}) == (2.0, 1.0)
+    # at the rule the node gets no override: the rule's own run, bit for bit
+    assert tuning.pairs_at("los_pid", {"path": {"alpha": 1.0}}, 1.0, 1.0) == {}
+    assert tuning.pairs_at("dp_pid", {"baseline": {"dp": {"alpha": 1.0, "beta": 2.0}}}, 2.0, 0.5) == {
+        "baseline.dp.alpha": 4.0,
+        "baseline.dp.beta": 2.0,
+    }
