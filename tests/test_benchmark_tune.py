@@ -129,3 +129,14 @@ def test_the_grid_keeps_the_rule_first_and_on_ties():
         "baseline.dp.alpha": 4.0,
         "baseline.dp.beta": 2.0,
     }
+
+
+def test_the_shipped_tuned_benchmark_is_controllers_yaml_with_a_tune():
+    """benchmarks/controllers_tuned.yaml: every field but tune is controllers.yaml's, and it loads."""
+    from benchmark_cli import REPO
+
+    shipped = yaml.safe_load((REPO / "benchmarks" / "controllers.yaml").read_text())
+    tuned = yaml.safe_load((REPO / "benchmarks" / "controllers_tuned.yaml").read_text())
+    assert "tune" not in shipped and tuned.pop("tune") and tuned == shipped
+    bench = benchmark.load_benchmark(REPO / "benchmarks" / "controllers_tuned.yaml")
+    assert set(bench.tune.seeds).isdisjoint(range(bench.seed, bench.seed + bench.seeds))

@@ -18,6 +18,10 @@ As they complete, each batch's rows (and each DDS run's) are written as DIR/resu
 (ship_sweep.execution.write_part: complete or absent), so `ship-sim benchmark DIR --resume` keeps
 the rows done and runs the rest (DIR/benchmark.json: the file, its text, --seeds and --node; the
 sweep's flock on DIR/.sweep.lock: one process writes DIR).
+
+A `tune:` section (ship_sweep.tuning) runs a grid of each baseline's bandwidth and damping on
+training seeds first (DIR/tune/results, DIR/tuned_gains.yaml), then its best point on the scored
+seeds as rows "NAME (tuned)" beside the rule's.
 """
 
 from __future__ import annotations
@@ -483,6 +487,7 @@ def check(bench: Benchmark, chunks: list[list[dict]]) -> None:
             (t["labels"]["controller"], t["labels"]["task"], t["labels"]["condition"]): t
             for c in chunks
             for t in reversed(c)
+            if not t["labels"]["controller"].endswith(TUNED)  # before the tune: the rule's runs again
         }
         for job in actuated_jobs(bench):  # the DDS runs' nodes too, built here the same way
             key = (job["controller"], job["task"], job["condition"])
