@@ -53,6 +53,10 @@ def test_tune_end_to_end_and_resume(tmp_path):
         "path.heading_beta": 2.0,
     }
     b = result["bandwidth"]
+    # a point at the top or bottom of its grid is flagged: the grid, not the objective, stopped it
+    # (bandwidth's grid [1, 2] is all edges; damping's [1] has one value, so none)
+    assert result["at_edge"] == [f"bandwidth {b:g} is the grid's " + ("largest" if b == 2.0 else "smallest")]
+    assert "tune: at an edge of the grid" in done.stderr and "los_pid on circle" in done.stderr, done.stderr
     assert result["tuned_pairs"]["path.alpha"] == b * b * 1.0
     # the tuned rows ran at the chosen point, the rule rows at the rule (no parameters)
     for r in rows:

@@ -591,7 +591,7 @@ def tune_results(bench: Benchmark, rows: list[dict]) -> dict[tuple[str, str], di
 def write_tuned_gains(bench: Benchmark, results: dict[tuple[str, str], dict], out: Path) -> Path:
     """DIR/tuned_gains.yaml: per tuned controller x task the chosen factors, the pairs they give the
     law, its own gains there, and the objective of the rule and of the tuned point on the training seeds."""
-    from .tuning import law_gains, lookup, pair_names, pairs_at
+    from .tuning import at_edge, law_gains, lookup, pair_names, pairs_at
 
     tune = bench.tune
     doc = {
@@ -618,6 +618,7 @@ def write_tuned_gains(bench: Benchmark, results: dict[tuple[str, str], dict], ou
             "rule_pairs": pairs,
             "tuned_pairs": tuned_pairs,
             "tuned_gains": law_gains(controller, tuned_section),
+            "at_edge": at_edge(tune, (b, d)),
             "grid": [
                 {"bandwidth": p[0], "damping": p[1], "objective": v, "failed": result["failed"][p]}
                 for p, v in result["grid"].items()
@@ -626,6 +627,20 @@ def write_tuned_gains(bench: Benchmark, results: dict[tuple[str, str], dict], ou
     path = out / TUNED_GAINS
     path.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
     return path
+
+
+def _say_edges(bench: Benchmark, results: dict[tuple[str, str], dict]) -> None:
+    """One line on stderr for the tuned points at an edge of the grid (tuned_gains.yaml: at_edge)."""
+    from .tuning import at_edge
+
+    edges = [f"{c} on {t}" for (c, t), r in sorted(results.items()) if at_edge(bench.tune, r["point"])]
+    if edges:
+        print(
+            f"ship-sim benchmark: tune: at an edge of the grid (the objective may fall beyond it; "
+            f"{TUNED_GAINS}: at_edge): {', '.join(edges)}",
+            file=sys.stderr,
+            flush=True,
+        )
 
 
 def _with_pairs(section: dict, pairs: dict[str, float]) -> dict:
@@ -1166,6 +1181,7 @@ def main(args) -> int:
                 run_in_process(tune_todo, client, args.scheduler, out / TUNE)
                 results = tune_results(bench, read_rows(out / TUNE))
                 write_tuned_gains(bench, results, out)
+                _say_edges(bench, results)
                 chunks = plan(bench, {key: r["point"] for key, r in results.items()})
             todo = _todo(chunks, done)
             print(

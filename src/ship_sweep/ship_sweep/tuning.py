@@ -85,6 +85,16 @@ class Tune:
         return [(1.0, 1.0)] + [p for p in grid if p != (1.0, 1.0)]
 
 
+def at_edge(tune: Tune, point: tuple[float, float]) -> list[str]:
+    """The factors of the point at the top or bottom of their grid (a grid of one value has no edge):
+    the objective may fall further beyond it, so the grid, not the objective, chose there."""
+    out = []
+    for name, value, grid in (("bandwidth", point[0], tune.bandwidth), ("damping", point[1], tune.damping)):
+        if len(grid) > 1 and value in (min(grid), max(grid)):
+            out.append(f"{name} {value:g} is the grid's {'largest' if value == max(grid) else 'smallest'}")
+    return out
+
+
 def _factors(at: str, value) -> tuple[float, ...]:
     if not isinstance(value, list) or not value:
         raise TuneError(f"{at}: a non-empty list of positive factors, got {value!r}")
