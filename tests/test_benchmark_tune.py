@@ -25,7 +25,7 @@ def test_tune_end_to_end_and_resume(tmp_path):
     file = tmp_path / "tuned.yaml"
     file.write_text(TUNED)
     out = tmp_path / "out"
-    done = cli(str(file), "--out", str(out), "--workers", "2")
+    done = cli(str(file), "--out", str(out), "--workers", "1")
     assert done.returncode == 0, done.stderr[-3000:]
     rows = pq.read_table(out / "rows.parquet").to_pylist()
     # the training seeds are the tune's only, never scored
@@ -73,7 +73,7 @@ def test_tune_end_to_end_and_resume(tmp_path):
     for folder in (out / benchmark.TUNE / "results", out / "results"):
         sorted(folder.glob("part-*.parquet"))[-1].unlink()
     (out / benchmark.TUNED_GAINS).unlink()
-    again = cli(str(out), "--resume")
+    again = cli(str(out), "--resume", "--workers", "1")
     assert again.returncode == 0, again.stderr[-3000:]
     assert "kept" in again.stderr
     assert (out / benchmark.TUNED_GAINS).read_text() == gains
