@@ -127,6 +127,10 @@ def test_the_grid_keeps_the_rule_first_and_on_ties():
     assert tune.points()[0] == (1.0, 1.0) and len(tune.points()) == 3 * 2
     assert tuning.best({(1.0, 1.0): 0.5, (2.0, 1.0): 0.5, (0.5, 1.0): float("nan")}) == (1.0, 1.0)
     assert tuning.best({(1.0, 1.0): 0.5, (2.0, 1.0): 0.25}) == (2.0, 1.0)
+    # a failed training run counts the penalty, whatever its score
+    ok = {"status": "ok", "score.failed": False, "score.cross_track_late_rms": 0.5}
+    off = {"status": "ok", "score.failed": True, "score.cross_track_late_rms": 0.1}
+    assert tuning.objective([ok, off], "cross_track_late_rms", 10.0) == 5.25
     # at the rule the node gets no override: the rule's own run, bit for bit
     assert tuning.pairs_at("los_pid", {"path": {"alpha": 1.0}}, 1.0, 1.0) == {}
     assert tuning.pairs_at("dp_pid", {"baseline": {"dp": {"alpha": 1.0, "beta": 2.0}}}, 2.0, 0.5) == {

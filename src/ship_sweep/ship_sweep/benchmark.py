@@ -457,8 +457,8 @@ def tune_plan(bench: Benchmark) -> list[list[dict]]:
                 text = dump(scenario_of(short, controller, task_name, condition))
                 for point in tune.points():
                     parameters = {"bandwidth": point[0], "damping": point[1]}
+                    overrides = pairs_at(controller, section, *point)
                     for seed in tune.seeds:
-                        overrides = pairs_at(controller, section, *point)
                         chunk.append(
                             _run(
                                 short,
@@ -564,7 +564,7 @@ def _todo(chunks: list[list[dict]], done: set[int]) -> list[list[dict]]:
 def tune_results(bench: Benchmark, rows: list[dict]) -> dict[tuple[str, str], dict]:
     """(controller, task) -> the tune's outcome from its training rows: the objective of every grid
     point, the rule's and the tuned point's (tuning.best: the lowest, a tie keeps the rule)."""
-    from .tuning import best, objective
+    from .tuning import best, failed, objective
 
     tune = bench.tune
     by: dict[tuple[str, str], dict[tuple[float, float], list[dict]]] = {}
@@ -580,10 +580,7 @@ def tune_results(bench: Benchmark, rows: list[dict]) -> dict[tuple[str, str], di
             "rule": values[(1.0, 1.0)],
             "tuned": values[chosen],
             "grid": values,
-            "failed": {
-                p: sum(bool(r.get("score.failed")) or r["status"] == "error" for r in points[p])
-                for p in tune.points()
-            },
+            "failed": {p: sum(failed(r, tune.objective) for r in points[p]) for p in tune.points()},
         }
     return out
 

@@ -236,13 +236,15 @@ def lookup(section: dict, dotted: str) -> float:
     return float(getattr(PathSpec(""), key))
 
 
+def failed(row: dict, key: str) -> bool:
+    """A training run the objective cannot count: an error, a failed run, or no finite score.KEY."""
+    v = row.get(f"score.{key}")
+    return row.get("status") == "error" or bool(row.get("score.failed")) or v is None or not math.isfinite(v)
+
+
 def objective(rows: list[dict], key: str, penalty: float) -> float:
-    """Mean over the rows of score.KEY, a failed (or errored, or unscored) run counting penalty."""
-    values = []
-    for r in rows:
-        v = r.get(f"score.{key}")
-        bad = r.get("status") == "error" or bool(r.get("score.failed")) or v is None or not math.isfinite(v)
-        values.append(penalty if bad else float(v))
+    """Mean over the rows of score.KEY, a failed run (failed) counting penalty."""
+    values = [penalty if failed(r, key) else float(r[f"score.{key}"]) for r in rows]
     return float(np.mean(values)) if values else float("nan")
 
 
