@@ -106,7 +106,9 @@ def test_the_images_default_run_works_with_noble_versions_and_gives_the_same_num
 
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(str(p) for p in sorted((ROOT / "src").glob("ship_*")))
-    env["NUMBA_CACHE_DIR"] = str(tmp_path / "numba-cache")  # not the source tree's cache of this venv's numba
+    # numba 0.59's kernels beside that venv, not in the source tree's cache of this venv's numba
+    # (kept between runs; a clean clone's sources are new to it and compile again, in the check)
+    env["NUMBA_CACHE_DIR"] = str(Path(python).parent.parent / "numba-cache")
     noble = _run(python, tmp_path / "noble-run", env)
     ours = _run(sys.executable, tmp_path / "our-run", dict(os.environ))
     assert noble["messages"] == ours["messages"]
