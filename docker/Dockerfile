@@ -35,6 +35,11 @@ RUN apt-get update \
 WORKDIR /opt/ship_sil
 COPY . .
 RUN bash -c "source /opt/ros/jazzy/setup.bash && scripts/build_workspace.sh"
+# The kernels compiled into the image (numba's cache beside the installed modules, the
+# generated constraint kernels in /root/.cache/ship_sil): each `docker run` is a new
+# container, which would otherwise compile them at every start (about a minute on 2 cores).
+RUN bash -c "source /opt/ros/jazzy/setup.bash && source ros2_ws/install/setup.bash \
+      && python3 scripts/compile_kernels.py"
 
 ENV ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 # ship-sim run writes runs/<scenario>-<time>/ under the working directory: a new folder

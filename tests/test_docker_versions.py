@@ -109,6 +109,15 @@ def test_the_images_default_run_works_with_noble_versions_and_gives_the_same_num
     # numba 0.59's kernels beside that venv, not in the source tree's cache of this venv's numba
     # (kept between runs; a clean clone's sources are new to it and compile again, in the check)
     env["NUMBA_CACHE_DIR"] = str(Path(python).parent.parent / "numba-cache")
+    # the image compiles its kernels when it is built (docker/Dockerfile): so here
+    compiled = subprocess.run(
+        [python, str(ROOT / "scripts" / "compile_kernels.py")],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert compiled.returncode == 0, compiled.stderr[-3000:]
     noble = _run(python, tmp_path / "noble-run", env)
     ours = _run(sys.executable, tmp_path / "our-run", dict(os.environ))
     assert noble["messages"] == ours["messages"]

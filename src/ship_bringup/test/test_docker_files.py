@@ -77,6 +77,13 @@ def test_the_dockerfile_runs_ship_sim_into_a_new_folder_of_the_volume():
     assert not any("ros2 run" in line for lines in instructions.values() for line in lines)
 
 
+def test_the_image_compiles_the_kernels_of_the_installed_workspace():
+    runs = dockerfile()["RUN"]
+    build = next(i for i, line in enumerate(runs) if "scripts/build_workspace.sh" in line)
+    compile_step = next(i for i, line in enumerate(runs) if "scripts/compile_kernels.py" in line)
+    assert compile_step > build and "ros2_ws/install/setup.bash" in runs[compile_step], runs
+
+
 def _pinned_requirements() -> dict[str, str]:
     pins = {}
     for line in (ROOT / "requirements.txt").read_text().splitlines():
