@@ -142,14 +142,10 @@ def test_two_runs_give_the_same_bag(two_runs):
     (_, a), (_, b) = two_runs
     topics = [*TOPIC.values(), "/ship/sensors/delivered", "/ship/odometry/filtered", "/ship/odom"]
     for topic in topics:
-        # Known defect (open, #23): under load one of two runs has lost the last few messages of a
-        # sensor stream at the run's end (3 GNSS fixes in a clean-clone CI run); what both bags
-        # hold must be the same message for message, and the loss only at the end, at most 5.
-        n = min(len(a[topic]), len(b[topic]))
-        assert max(len(a[topic]), len(b[topic])) - n <= 5, (topic, len(a[topic]), len(b[topic]))
-        assert [raw for _, raw in a[topic][:n]] == [raw for _, raw in b[topic][:n]], topic
-        if topic != "/ship/sensors/delivered":  # no header: the recorder stamps it on arrival
-            assert [t for t, _ in a[topic][:n]] == [t for t, _ in b[topic][:n]], topic
+        # whole: a sensor node that lags the plant measures every step before it exits (it lost
+        # the last GNSS fixes so under load: test_a_sensor_node_stopped_while_behind_...)
+        assert [raw for _, raw in a[topic]] == [raw for _, raw in b[topic]], topic
+        assert [t for t, _ in a[topic]] == [t for t, _ in b[topic]], topic  # delivered: its t_ns
     assert len(a["/ship/sensors/imu/data"]) > 100
 
 
@@ -198,3 +194,52 @@ def test_a_non_finite_state_is_refused_in_one_line_and_the_node_goes_on(ros_cont
     assert [h[1] for h in heard] == [1, 2, 2, 2, 3, 4]  # fixes: none from the refused states
     lines = [line for line in sensors.last_lines(200).splitlines() if "not finite" in line]
     assert len(lines) == 2 and "t = 0.020 s" in lines[0] and "t = 0.030 s" in lines[1], lines
+
+
+def test_a_sensor_node_stopped_while_behind_the_plant_still_measures_every_step(ros_context, start_node):
+    """The runner stops the sensors once the plant exited; a sensor node that lags (an observer,
+    not in the lockstep: under load it did, and the run's last GNSS fixes were lost) answers the
+    odometry still in its reader before it exits, so the record has every step."""
+    import signal
+
+    import rclpy
+    from rclpy.duration import Duration
+    from rclpy.executors import SingleThreadedExecutor
+
+    from ship_graph.topics import ALL_READER_QOS
+
+    node = rclpy.create_node("fake_plant", namespace="/ship", context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    odom_pub = node.create_publisher(Odometry, "odom", WRITER_QOS)
+    heard: list[int] = []
+    node.create_subscription(
+        UInt64MultiArray, "sensors/delivered", lambda m: heard.append(int(m.data[0])), ALL_READER_QOS
+    )
+    sensors = start_node("sensors", {"dt": DT})
+
+    def spin_until(done, timeout):
+        end = time.monotonic() + timeout
+        while not done() and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        return done()
+
+    steps = 300
+    try:
+        assert spin_until(lambda: odom_pub.get_subscription_count() == 1, 30.0), sensors.last_lines()
+        spin_until(lambda: False, 0.5)
+        x = np.array([3.0, 9.0, 0.0, 1.0, 0, 0, 0, 1.0, 0, 0, 0, 0, 0])
+        for k in range(steps):  # the plant's last 3 s in a burst, faster than the node measures
+            msg = Odometry()
+            msg.header.frame_id = WORLD_FRAME_ID
+            msg.header.stamp = ns_to_stamp(round(k * DT * 1e9))
+            odom_pub.publish(fill_odometry(msg, x))
+        assert odom_pub.wait_for_all_acked(Duration(seconds=10.0))  # as the plant, before it exits
+        sensors.popen.send_signal(signal.SIGINT)  # as the runner, once the plant exited
+        assert spin_until(lambda: sensors.poll() is not None, 30.0), sensors.last_lines()
+        spin_until(lambda: len(heard) >= steps, 10.0)
+    finally:
+        executor.shutdown(timeout_sec=1.0)
+        node.destroy_node()
+    assert sensors.poll() == 0, sensors.last_lines()
+    assert heard == [round(k * DT * 1e9) for k in range(steps)], (len(heard), sensors.last_lines())

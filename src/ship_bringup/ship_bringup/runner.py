@@ -58,8 +58,9 @@ class RunResult:
 
 # Stopped together, in these groups one after the other: the plant; its clients (they do not
 # hear each other); the recorder, once everything it records has exited (and was acknowledged).
-# The sensors and the estimator stop with the clients.
-STOP_GROUPS = (("plant",), ("controller", "disturbance", "sensors", "estimator"), ("recorder",))
+# The sensors stop with the clients, answering what odometry they lag by (an observer's record);
+# the estimator after them, so that it has their last measurements.
+STOP_GROUPS = (("plant",), ("controller", "disturbance", "sensors"), ("estimator",), ("recorder",))
 CONTAINER = "container"  # the process name of the composed nodes (--compose)
 # Signals that stop a run as SIGINT does: what `timeout`, systemd, docker stop and a closed
 # terminal send.
@@ -142,13 +143,19 @@ def run(
             check_finite(scenario)
         # on a network the check's in-process nodes must not join the run's domain: discovery off
         with discovery_off() if discovery is not None else contextlib.nullcontext():
-            validate(
-                scenario,
-                overrides,
-                lock.domain_id,
-                skip=tuple(not_here) + tuple(composed),
-                building=_say_building if announce is not None else None,
-            )
+            # said only if the check is slow (compiling), so that a refusal stays one line
+            slow_check = threading.Timer(SLOW_CHECK_S, _say_building)
+            slow_check.daemon = True
+            try:
+                validate(
+                    scenario,
+                    overrides,
+                    lock.domain_id,
+                    skip=tuple(not_here) + tuple(composed),
+                    building=slow_check.start if announce is not None else None,
+                )
+            finally:
+                slow_check.cancel()
         out_existed = out_dir.exists()
         create_out_dir(out_dir)
         # The progress listener costs the runner 0.25 s (rclpy, a participant): built while the fork
@@ -483,12 +490,14 @@ class _StopSignals:
             signal.signal(signum, handler)
 
 
+SLOW_CHECK_S = 5.0  # a scenario check that takes longer is compiling: said
+
+
 def _say_building() -> None:
     print(
-        "ship-sim: checking the scenario's nodes here first (after an install, an update or with a "
+        "ship-sim: still checking the scenario's nodes (after an install, an update or with a "
         "new NUMBA_CACHE_DIR this compiles their kernels: up to a minute on 2 cores; then cached)",
-        file=sys.stderr,
-        flush=True,
+        flush=True,  # on stdout, with the run's other news: stderr keeps a refusal to one line
     )
 
 

@@ -30,7 +30,10 @@ class OdometryAnswerer:
       before that is lost to the plant (DDS matches both ends independently).  The
       odometry that came too early is kept and answered once matched.
     Non-finite odometry is ignored with a warning; after SIGINT/SIGTERM/SIGHUP nothing
-    more is answered.
+    more is answered, but by an observer (observer=True): its answers are not the lockstep's
+    but the run's record (the sensors' measurements), and one that lags the plant answers the
+    odometry still in its reader when the runner stops it (run_node's drain), or the record
+    ends short (the last GNSS fixes of a run were lost so under load).
     """
 
     def __init__(
@@ -43,11 +46,14 @@ class OdometryAnswerer:
         qos=LATEST_READER_QOS,
         finite_only: bool = True,
         also_ready: Callable[[], bool] | None = None,
+        observer: bool = False,
     ):
         """topic: the state topic (odom, or a controller's state_topic); qos: the reader's (keep-all
         for a node that must see every step); finite_only False hands non-finite odometry to
-        answer (which refuses it itself); also_ready: a further condition of the first answer."""
+        answer (which refuses it itself); also_ready: a further condition of the first answer;
+        observer: answer after a stop signal too (the class doc)."""
         self.node, self.answer, self.reply_publisher = node, answer, reply_publisher
+        self.observer = observer
         self.finite_only, self.also_ready = finite_only, also_ready
         self.ready = False
         self.pending: Odometry | None = None
@@ -66,7 +72,7 @@ class OdometryAnswerer:
         return matched >= listed and (self.also_ready is None or self.also_ready())
 
     def _answer_pending(self) -> None:
-        if self.pending is None or SHUTDOWN.is_set() or not self._matched():
+        if self.pending is None or self._stopped() or not self._matched():
             return
         self.ready = True
         self._timer.cancel()
@@ -76,8 +82,11 @@ class OdometryAnswerer:
         self._held = []
         self.answer(msg)
 
+    def _stopped(self) -> bool:
+        return SHUTDOWN.is_set() and not self.observer
+
     def _on_odom(self, msg: Odometry) -> None:
-        if SHUTDOWN.is_set():
+        if self._stopped():
             return
         # both views: the matched count and the graph (discovery), whichever learns first
         if (

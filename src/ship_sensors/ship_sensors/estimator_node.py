@@ -218,7 +218,7 @@ class EstimatorNode(Node):
 
 
 def main() -> None:
-    run_node(EstimatorNode, "estimator", drain_limit_s=1.0)
+    run_node(EstimatorNode, "estimator")  # drains the sensors' last messages (at most 10 s)
 
 
 if __name__ == "__main__":

@@ -106,6 +106,7 @@ class SensorNode(Node):
             qos=ALL_READER_QOS,
             finite_only=False,
             also_ready=self._outputs_matched,
+            observer=True,  # the measurements are the run's record: the last ones too
         )
         self.get_logger().info(
             "sensors: "
@@ -284,7 +285,7 @@ class SensorNode(Node):
 
 
 def main() -> None:
-    run_node(SensorNode, "sensors", drain_limit_s=1.0)
+    run_node(SensorNode, "sensors")  # drains what it lags by (bounded by what is there, at most 10 s)
 
 
 if __name__ == "__main__":
