@@ -48,7 +48,12 @@ import yaml
 from ship_bringup.processes import NODE_MODULES
 from ship_bringup.scenario import Scenario, ScenarioError, load_scenario
 
-SIMULATED_NODES = ("plant", "controller", "disturbance")  # what a sample runs (the recorder: nothing)
+# what a sample runs (the recorder: nothing)
+SIMULATED_NODES = ("plant", "controller", "disturbance", "sensors", "estimator")
+# The estimator models the sensors by the sensor node's values (docs/sensors.md: "give it the
+# sensor node's"): a sample that sets one of these on the sensors sets the estimator's too,
+# unless it sets the estimator's itself (a deliberately mismatched filter).
+ESTIMATOR_FOLLOWS_SENSORS = ("gnss.preset", "imu.preset", "imu.rate", "compass.sigma")
 KINDS = ("uniform", "normal", "choice", "integers", "grid")
 SAMPLINGS = ("lhs", "random")
 TOP_KEYS = {"base", "samples", "seed", "duration", "sampling", "pass", "parameters", "description"}
@@ -527,6 +532,12 @@ def sample_overrides(sweep_or_base: Scenario, sample: dict, duration: float | No
         overrides[node][name] = value
     if "disturbance" in overrides and "disturbance.seed" not in sample["parameters"]:
         overrides["disturbance"]["seed"] = int(sample["seed"])
+    if "sensors" in overrides and "sensors.seed" not in sample["parameters"]:
+        overrides["sensors"]["seed"] = int(sample["seed"])  # its own noise and jitter, as the sea's
+    if "sensors" in overrides and "estimator" in overrides:
+        for name in ESTIMATOR_FOLLOWS_SENSORS:
+            if name in overrides["sensors"] and f"estimator.{name}" not in sample["parameters"]:
+                overrides["estimator"][name] = overrides["sensors"][name]
     if duration is not None:
         overrides["plant"]["duration"] = float(duration)
     return overrides

@@ -58,6 +58,60 @@ ID_COLUMNS = (
 )
 
 
+class _Wire:
+    """A publisher of a node built in-process whose messages go straight to a callback (a reader)."""
+
+    def __init__(self, deliver) -> None:
+        self.deliver = deliver
+
+    def publish(self, msg) -> None:
+        self.deliver(msg)
+
+
+class Sensing:
+    """The graph's chain odom -> sensors -> estimator -> odometry/filtered, in-process.
+
+    The sensor and estimator node objects themselves: each plant state goes, as the plant's
+    odometry message, into SensorNode.on_odom; what it publishes (the fixes, IMU samples,
+    headings and `sensors/delivered`) goes into the EstimatorNode's own callbacks, in the order
+    the sensor node publishes it, and what the estimator publishes on odometry/filtered is read
+    back with the controller's state_reader.  So every formula, conversion (geodetic, ENU/FLU,
+    quaternions) and message field is the nodes' code, and over DDS (keep-all readers, the
+    estimator fusing a step once `sensors/delivered` says all of it arrived) the estimator gets
+    the same messages in the same order.
+    """
+
+    def __init__(self, sensors, estimator, state_topic: str) -> None:
+        from nav_msgs.msg import Odometry
+
+        from ship_graph.messages import state_reader
+
+        self.sensors, self.estimator = sensors, estimator
+        sensors.streams = {
+            stream: (_Wire(lambda m, s=stream: estimator._on_message(s, m)), builder)
+            for stream, (_, builder) in sensors.streams.items()
+        }
+        sensors.delivered_pub = _Wire(estimator._on_delivered)
+        estimator.ready = True  # its reader (the controller) is matched: in-process, always
+        estimator.pub = _Wire(self._on_estimate)
+        self.read = state_reader(state_topic)
+        self.odom = Odometry()
+        self.estimate: Odometry | None = None
+
+    def _on_estimate(self, msg) -> None:
+        self.estimate = msg
+
+    def step(self, t_ns: int, x: np.ndarray) -> np.ndarray | None:
+        """The plant's state x at t_ns through the sensors and the estimator: the estimate the
+        estimator publishes at t_ns, as the controller reads it (None: it publishes none then)."""
+        from ship_graph.messages import fill_odometry, ns_to_stamp
+
+        self.estimate = None
+        self.odom.header.stamp = ns_to_stamp(t_ns)
+        self.sensors.on_odom(fill_odometry(self.odom, x))
+        return None if self.estimate is None else self.read(self.estimate)
+
+
 @dataclass
 class SampleObjects:
     """What the three nodes build from a scenario, and the plant's stepping parameters."""
@@ -76,6 +130,9 @@ class SampleObjects:
     eq40_margin: float = float("nan")  # gain_condition_margin at the plant's actual dM (NaN: no Q^u)
     controller_settings: tuple = ()  # (singular_pitch_margin, conflict_tolerance) of the controller node
     baseline: str = ""  # the baseline law when the controller is BaselineControllerNode's (BaselineStep)
+    control_every: int = 1  # plant steps between control instants (the controller's control_period)
+    sensing: Sensing | None = None  # the sensor and estimator nodes, when the scenario has them
+    on_estimate: bool = False  # the controller reads odometry/filtered (else the plant's exact state)
 
 
 @dataclass
@@ -227,6 +284,8 @@ def building():
                 _CONTEXT = None
 
 
+# the nodes a sample builds, in this order (the sensors and estimator take dt and periods from the first two)
+BUILT_NODES = ("plant", "controller", "disturbance", "sensors", "estimator")
 _MODULES: dict[str, dict[str, str]] = {}  # scenario file -> node name -> the module its node runs
 
 
@@ -248,7 +307,7 @@ def node_modules(scenario_path: Path) -> dict[str, str]:
 def build(scenario_path: Path, overrides: dict[str, dict[str, object]]) -> SampleObjects:
     """The node classes built in-process with the scenario file and the overrides (ValueError naming why)."""
     modules = node_modules(scenario_path)
-    names = [modules[n] for n in ("plant", "controller", "disturbance") if n in overrides]
+    names = [modules[n] for n in BUILT_NODES if n in overrides]
     with building(), _vessels_parsed_once(names):
         return _build(scenario_path, overrides, modules)
 
@@ -296,11 +355,11 @@ def _build(
 
     nodes = {}
     try:
-        for name in ("plant", "controller", "disturbance"):
+        for name in BUILT_NODES:
             if name not in overrides:
                 continue
             args = ["--ros-args", "-r", "__ns:=/ship", "--params-file", str(scenario_path)]
-            for key, value in overrides[name].items():
+            for key, value in (_chained(name, nodes) | overrides[name]).items():
                 args += ["-p", f"{key}:={ros_arg(value)}"]
             module = importlib.import_module(modules[name])
             nodes[name] = getattr(module, CLASSES_BY_MODULE.get(modules[name], NODE_CLASSES[name]))(
@@ -313,6 +372,7 @@ def _build(
         controller = nodes.get("controller")
         disturbance = nodes.get("disturbance")
         baseline = getattr(controller, "law_name", "") if controller is not None else ""
+        timing = _timing(plant, controller, nodes.get("sensors"), nodes.get("estimator"))
         path = None
         if controller is not None and controller.path is not None:
             p = controller.path  # as _publish_diagnostics writes it and analysis reads it back
@@ -336,6 +396,7 @@ def _build(
                 path=path,
                 loads=disturbance.loads if disturbance is not None else None,
                 baseline=baseline,
+                **timing,
             )
         return SampleObjects(
             model=plant.model,
@@ -359,10 +420,46 @@ def _build(
                 if controller is not None and controller.compensator is not None
                 else float("nan")
             ),
+            **timing,
         )
     finally:
         for node in nodes.values():
             node.destroy_node()
+
+
+def _chained(name: str, built: dict) -> dict[str, object]:
+    """What the runner's plan (ship_bringup.plan._chain_overrides) sets on the sensors and the
+    estimator from the plant and the controller: the plant's dt, and the controller's
+    control_period as the estimator's publish_period.  A sample's own values come after."""
+    out: dict[str, object] = {}
+    if name in ("sensors", "estimator") and "plant" in built:
+        out["dt"] = built["plant"].get_parameter("dt").value
+    if name == "estimator" and "controller" in built:
+        period = built["controller"].get_parameter("control_period").value
+        if period:
+            out["publish_period"] = float(period)
+    return out
+
+
+def _timing(plant, controller, sensors, estimator) -> dict[str, object]:
+    """control_every, sensing and on_estimate of a sample's nodes (see SampleObjects)."""
+    from ship_graph.topics import FILTERED_ODOM_TOPIC
+
+    if controller is None:
+        return {}
+    every = max(1, controller.control_period_ns // plant.dt_ns)
+    if every * plant.dt_ns != max(controller.control_period_ns, plant.dt_ns):
+        raise ValueError(
+            f"controller.control_period {controller.control_period_ns / NS_PER_S:g} s is not a whole "
+            f"number of the plant's dt {plant.dt_ns / NS_PER_S:g} s"
+        )
+    on_estimate = controller.state_topic == FILTERED_ODOM_TOPIC
+    if on_estimate and (sensors is None or estimator is None):
+        raise ValueError("controller.state_topic odometry/filtered needs the sensors and the estimator")
+    # a controller on the exact state: the sensors and the estimator change nothing the run
+    # records (docs/sensors.md: the same cross-track to the last digit), so they are not stepped
+    sensing = Sensing(sensors, estimator, controller.state_topic) if on_estimate else None
+    return {"control_every": int(every), "sensing": sensing, "on_estimate": on_estimate}
 
 
 def state_fault(x: np.ndarray, limits: dict[str, float]) -> str | None:
@@ -411,16 +508,24 @@ def simulate(objects: SampleObjects) -> SampleRun:
     w_rows = {k: [] for k in WRENCH_KEYS}
     zero = np.zeros(6)
     diverged_at, reason = None, ""
+    control = zero
+    between = None  # the rows of a step between control instants: NaN, none in the bag (run_data)
     for k in range(steps + 1):
         t = k * o.dt_ns / NS_PER_S
         t_rows.append(t)
         x_rows.append(x)
-        control = zero
-        if o.controller is not None:
-            out = o.controller.step(x, t)
-            control = out.total
+        estimate = o.sensing.step(k * o.dt_ns, x) if o.sensing is not None else None
+        instant = k % o.control_every == 0
+        if o.controller is not None and instant:
+            if o.on_estimate and estimate is None:
+                raise RuntimeError(f"t = {t:.3f} s: a control instant without an estimate")
+            out = o.controller.step(estimate if o.on_estimate else x, t)
+            control = out.total  # held by the plant until the next control instant
             w_rows["control/wrench"].append(control)
-        if o.controller is not None and not o.baseline:
+        elif o.controller is not None:
+            between = between if between is not None else np.full(6, np.nan)
+            w_rows["control/wrench"].append(between)
+        if o.controller is not None and not o.baseline and instant:
             w_rows["control/constraint_wrench"].append(out.constraint_force)
             w_rows["control/uncertainty_wrench"].append(out.uncertainty_force)
             e_rows.append(
@@ -431,6 +536,10 @@ def simulate(objects: SampleObjects) -> SampleRun:
                     ]
                 )
             )
+        elif o.controller is not None and not o.baseline:
+            w_rows["control/constraint_wrench"].append(between)
+            w_rows["control/uncertainty_wrench"].append(between)
+            e_rows.append(np.full(2 * len(o.constraint_names) + 2, np.nan))
         disturbance = zero
         if o.loads is not None:
             wind, wave = o.loads.wrench(x, t)
@@ -533,6 +642,12 @@ def simulate_batch(objects: list[SampleObjects]) -> list[SampleRun]:
 
     if not objects:
         return []
+    alone = [i for i, o in enumerate(objects) if o.sensing is not None or o.control_every != 1]
+    if alone:  # on estimated state or multi-rate: each its own loop (its filter is one ship's anyway)
+        rest = [i for i in range(len(objects)) if i not in set(alone)]
+        runs = dict(zip(rest, simulate_batch([objects[i] for i in rest]), strict=True))
+        runs |= {i: simulate(objects[i]) for i in alone}
+        return [runs[i] for i in range(len(objects))]
     first = objects[0]
     if any(
         (o.dt_ns, o.substeps, o.duration_ns) != (first.dt_ns, first.substeps, first.duration_ns)

@@ -36,7 +36,7 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from .design import MAX_ROWS, Sweep, SweepError, design, load_sweep, sample_overrides
+from .design import MAX_ROWS, SIMULATED_NODES, Sweep, SweepError, design, load_sweep, sample_overrides
 
 if TYPE_CHECKING:  # distributed is imported where it is used: `ship-sim` starts without it
     from distributed import Client
@@ -86,7 +86,7 @@ def tasks_of(
     out = []
     for s in samples:
         overrides = sample_overrides(_Nodes, s, duration)
-        overrides = {n: o for n, o in overrides.items() if n in ("plant", "controller", "disturbance")}
+        overrides = {n: o for n, o in overrides.items() if n in SIMULATED_NODES}
         out.append({**s, "scenario_text": base_text, "overrides": overrides})
     return out
 
