@@ -170,3 +170,30 @@ def test_drain_is_bounded_by_what_is_queued_not_by_a_quiet_period(ros_context):
     assert time.monotonic() - start < 0.05
     executor.shutdown(timeout_sec=1.0)
     node.destroy_node()
+
+
+def test_composed_with_the_sensors_and_the_estimator_the_run_is_the_process_graphs(tmp_path):
+    """Their nodes in the container too (through the fork server, the default): the states bit for
+    bit the in-process engine's, which are the process graph's (tests/test_sweep_sensing.py)."""
+    import numpy as np
+
+    from ship_analysis.analysis import read_bag
+    from ship_sweep.engine import build_task, simulate
+    from ship_sweep.execution import tasks_of
+
+    base = load_scenario("paper_path_sailing_compensated_rtk")
+    result = run(base, tmp_path / "run", duration=2.0, compose=True)
+    assert result.ok, result.failures
+    assert set(result.exit_codes) == {
+        "plant",
+        "controller",
+        "disturbance",
+        "sensors",
+        "estimator",
+        "recorder",
+    }
+    assert not (tmp_path / "run" / "logs" / "sensors.log").exists()  # in the container
+    sample = {"index": 0, "draw": 0, "seed": 1, "parameters": {"sensors.seed": 1, "disturbance.seed": 1}}
+    task = tasks_of("", base.path.read_text(), base.nodes, [sample], 2.0)[0]
+    engine = simulate(build_task(task))
+    assert np.array_equal(read_bag(tmp_path / "run" / "bag").odom.values, engine.states)

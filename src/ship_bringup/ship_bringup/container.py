@@ -16,8 +16,10 @@ publishers acknowledged), the recorder last (it takes what is queued and closes 
 Each node's result is printed as `[container] exit NAME CODE`.  An exception out of a node's
 callback ends the run naming that node (`[container] node 'NAME' failed: ...`).
 
-  python -m ship_bringup.container SPEC_JSON
-SPEC_JSON: {"scenario": path, "namespace": "/ship", "nodes": {name: {parameter: value}}}
+  python -m ship_bringup.container SPEC   (SPEC: a file holding the JSON, or the JSON itself)
+JSON: {"scenario": path, "namespace": "/ship", "nodes": {name: {parameter: value}}}
+The runner passes a file: rcl names a process's log file after its arguments, and the JSON of
+five nodes' overrides made that name too long for the file system ("File name too long").
 """
 
 from __future__ import annotations
@@ -45,8 +47,8 @@ from .validate import build_node, check_finite, node_arguments
 
 # Built and stopped in this order: the plant first, then its clients; the recorder last,
 # so a bad parameter of any other node leaves no bag folder.
-ORDER = ("plant", "controller", "disturbance", "recorder")
-CLIENTS = ("controller", "disturbance")
+ORDER = ("plant", "controller", "disturbance", "sensors", "estimator", "recorder")
+CLIENTS = ("controller", "disturbance", "sensors", "estimator")
 LAST_ANSWERS_S = 1.0  # at most, for the clients to answer the plant's last odometry
 NODE_FAILED = 1  # the exit code of a node whose callback raised
 
@@ -68,8 +70,16 @@ def say(text: str) -> None:
     print(f"[container] {text}", flush=True)
 
 
+def _spec(argument: str) -> dict:
+    """The container's spec: the JSON itself, or the file holding it."""
+    if argument.lstrip().startswith("{"):
+        return json.loads(argument)
+    with open(argument, encoding="utf-8") as file:
+        return json.load(file)
+
+
 def main(argv: list[str] | None = None) -> int:
-    spec = json.loads((argv if argv is not None else sys.argv[1:])[0])
+    spec = _spec((argv if argv is not None else sys.argv[1:])[0])
     scenario = load_scenario(spec["scenario"])
     namespace = spec.get("namespace", "/ship")
     wanted = [name for name in ORDER if name in spec["nodes"]]

@@ -263,12 +263,16 @@ def _start_container(
     import json
 
     spec = {"scenario": str(scenario.path), "nodes": {n: overrides[n] for n in composed}}
+    # a file, not the JSON on the command line: rcl names the log file after the arguments
+    spec_file = out_dir / "logs" / f"{CONTAINER}.json"
+    spec_file.parent.mkdir(parents=True, exist_ok=True)
+    spec_file.write_text(json.dumps(spec), encoding="utf-8")
     process = NodeProcess.start(
         CONTAINER,
         None,
         domain_id,
         out_dir / "logs",
-        argv=["-m", CONTAINER_MODULE, json.dumps(spec)],
+        argv=["-m", CONTAINER_MODULE, str(spec_file)],
         members=tuple(composed),
         server=server,
     )
