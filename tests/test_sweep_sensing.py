@@ -120,3 +120,16 @@ def test_a_controller_on_the_estimate_without_an_estimator_is_refused(tmp_path):
 def _write(path: Path, text: str) -> Path:
     path.write_text(text)
     return path
+
+
+def test_a_sweep_of_a_baseline_controller_checks_its_parameters_on_its_own_node_class(tmp_path):
+    from ship_sweep.design import design, load_sweep
+
+    base = Path(__file__).resolve().parents[1] / "sweeps" / "bases" / "river_bend_los_pid_rtk.yaml"
+    path = tmp_path / "sweep.yaml"  # LOS + PID: BaselineControllerNode declares control_period
+    path.write_text(
+        f"base: {base}\nsamples: 1\nparameters:\n  controller.control_period: {{grid: [0.05, 0.1]}}\n"
+    )
+    sweep = load_sweep(path)
+    assert sweep.declared["controller.control_period"]["type"] == "double"
+    assert len(design(sweep)) == 2

@@ -45,7 +45,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ship_bringup.processes import NODE_MODULES
+from ship_bringup.processes import node_module
 from ship_bringup.scenario import Scenario, ScenarioError, load_scenario
 
 # what a sample runs (the recorder: nothing)
@@ -312,7 +312,7 @@ def declarations(sweep: Sweep) -> dict[str, dict]:
     import rclpy
     from rcl_interfaces.msg import ParameterType
 
-    from ship_bringup.validate import NODE_CLASSES
+    from ship_bringup.validate import CLASSES_BY_MODULE, NODE_CLASSES
 
     names = {"bool": ParameterType.PARAMETER_BOOL, "integer": ParameterType.PARAMETER_INTEGER}
     names |= {"double": ParameterType.PARAMETER_DOUBLE, "string": ParameterType.PARAMETER_STRING}
@@ -333,8 +333,12 @@ def declarations(sweep: Sweep) -> dict[str, dict]:
             rclpy.init(args=args, context=context, domain_id=0)
         node = None
         try:
-            module = importlib.import_module(NODE_MODULES[node_name])
-            node = getattr(module, NODE_CLASSES[node_name])(context=context, start_parameter_services=False)
+            # the module the runner starts for this section (a `baseline` group: BaselineControllerNode's)
+            name = node_module(node_name, sweep.base.parameters.get(node_name))
+            module = importlib.import_module(name)
+            node = getattr(module, CLASSES_BY_MODULE.get(name, NODE_CLASSES[node_name]))(
+                context=context, start_parameter_services=False
+            )
             for d in (d for d in sweep.parameters if d.node == node_name):
                 if not node.has_parameter(d.name):
                     declared = sorted(n for n in node._parameters if not n.startswith("use_sim_time"))
