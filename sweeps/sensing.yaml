@@ -5,7 +5,7 @@
 # command over control_period), the disturbance, the sensor node and the estimator, each the
 # node's own class (bit for bit the DDS graph's run: tests/test_sweep_sensing.py).  A sample's
 # seed gives its sensors' noise and jitter and its sea; the estimator models the sensors'
-# presets (the engine copies sensors.gnss.preset / imu.preset to it).
+# presets (a sample's sensors.gnss.preset / imu.preset is the estimator's too: docs/sweeps.md).
 # 3 x 2 x 3 x 3 = 54 grid points x 2 seeds = 108 samples of 30 s (a few minutes on 2 cores).
 # Wider: more seeds (samples: 10), a finer period grid (0.02 ... 0.1), IMU latency
 # (sensors.imu.latency: {grid: [1, 5, 10]}), jitter (sensors.gnss.jitter: {integers: [0, 10]}),
