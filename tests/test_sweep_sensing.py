@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from ship_bringup.scenario import load_scenario
 from ship_sweep.design import sample_overrides, write_sample_scenario
@@ -17,6 +18,7 @@ from ship_sweep.engine import build_task, flat_metrics, run_batch, run_data, run
 from ship_sweep.execution import tasks_of
 
 RTK = "paper_path_sailing_compensated_rtk"  # Q^c + Q^u on odometry/filtered at 20 Hz
+LOS_PID = str(Path(__file__).resolve().parents[1] / "sweeps" / "bases" / "river_bend_los_pid_rtk.yaml")
 
 
 def same(a: dict, b: dict) -> bool:
@@ -34,26 +36,36 @@ def task(base: str, parameters: dict, duration: float, seed: int = 5, index: int
     return tasks_of("", scenario.path.read_text(), scenario.nodes, [sample], duration)[0]
 
 
-def test_a_sensed_sample_in_the_engine_is_the_dds_graphs_run_state_for_state(tmp_path):
+@pytest.mark.parametrize(
+    "base,parameters,duration",
+    [  # GNSS jittered too, so the delivery schedule's own stream is in it
+        (RTK, {"sensors.gnss.jitter": 3, "sensors.gnss.preset": "sbas"}, 2.0),
+        (LOS_PID, {"controller.control_period": 0.1, "sensors.imu.preset": "tactical"}, 1.0),
+    ],
+    ids=["compensated-sbas", "los-pid-10Hz"],
+)
+def test_a_sensed_sample_in_the_engine_is_the_dds_graphs_run_state_for_state(
+    tmp_path, base, parameters, duration
+):
     from ship_analysis.analysis import metrics, read_bag
     from ship_bringup.runner import run
 
-    # GNSS jittered too, so the delivery schedule's own stream is in it
-    parameters = {"sensors.gnss.jitter": 3, "sensors.gnss.preset": "sbas"}
-    t = task(RTK, parameters, 2.0)
+    t = task(base, parameters, duration)
     objects = build_task(t)
     ours = simulate(objects)
-    assert ours.diverged_at_s is None and len(ours.t) == 201
+    assert ours.diverged_at_s is None and len(ours.t) == round(duration * 100) + 1
     sample = {"index": 0, "draw": 0, "seed": t["seed"], "parameters": parameters}
-    path = write_sample_scenario(load_scenario(RTK), sample, 2.0, tmp_path / "scenario.yaml")
+    path = write_sample_scenario(load_scenario(base), sample, duration, tmp_path / "scenario.yaml")
     result = run(load_scenario(str(path)), tmp_path / "run")
     assert result.ok, result.failures
     graph = read_bag(tmp_path / "run" / "bag")
     assert graph.odom.values.shape == ours.states.shape
     assert np.array_equal(graph.odom.t, ours.t)
     assert np.array_equal(graph.odom.values, ours.states)  # bit for bit
-    # the controller published at the 20 Hz instants only, as the engine's rows say
-    assert np.array_equal(graph.wrenches["control/wrench"].t, ours.t[::5])
+    # the controller published at its instants only, as the engine's rows say
+    every = objects.control_every
+    assert every == round(parameters.get("controller.control_period", 0.05) * 100)
+    assert np.array_equal(graph.wrenches["control/wrench"].t, ours.t[::every])
     mine = flat_metrics(metrics(run_data(ours, "x", objects.path, objects.max_abs_wrench)))
     assert same(mine, flat_metrics(metrics(graph)))
 

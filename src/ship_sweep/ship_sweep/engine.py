@@ -43,6 +43,8 @@ WRENCH_KEYS = (
     "disturbance/wind_wrench",
     "disturbance/wave_wrench",
 )
+# a baseline controller's control/analysis (labels baseline_fx ..): its law's wrench, as read_bag names it
+BASELINE_KEY = "control/baseline_wrench"
 # columns of a row that are no metric
 ID_COLUMNS = (
     "index",
@@ -567,6 +569,8 @@ def simulate(objects: SampleObjects) -> SampleRun:
     for key, rows in w_rows.items():
         if rows:
             wrenches[key] = np.array(rows)
+    if o.baseline and "control/wrench" in wrenches:
+        wrenches[BASELINE_KEY] = wrenches["control/wrench"].copy()
     errors = np.array(e_rows) if e_rows else None
     return SampleRun(np.array(t_rows), np.array(x_rows), errors, labels, wrenches, diverged_at, reason)
 
@@ -886,6 +890,8 @@ def simulate_batch(objects: list[SampleObjects]) -> list[SampleRun]:
             or (k.startswith("disturbance") and o.loads is not None)
         ]
         wrenches = {key: record[key][r, i].copy() for key in keys}
+        if o.baseline and o.controller is not None:
+            wrenches[BASELINE_KEY] = wrenches["control/wrench"].copy()
         e = errors[r, i].copy() if o.controller is not None and not o.baseline else None
         runs.append(SampleRun(T[r].copy(), states[r, i].copy(), e, labels, wrenches, *ends[i]))
     return runs
