@@ -6,10 +6,10 @@
 # node's own class (bit for bit the DDS graph's run: tests/test_sweep_sensing.py).  A sample's
 # seed gives its sensors' noise and jitter and its sea; the estimator models the sensors'
 # presets (a sample's sensors.gnss.preset / imu.preset is the estimator's too: docs/sweeps.md).
-# 3 x 2 x 3 x 3 = 54 grid points x 2 seeds = 108 samples of 30 s (a few minutes on 2 cores).
-# Wider: more seeds (samples: 10), a finer period grid (0.02 ... 0.1), IMU latency
-# (sensors.imu.latency: {grid: [1, 5, 10]}), jitter (sensors.gnss.jitter: {integers: [0, 10]}),
-# duration: 60.0 (the paper's run; the late window is then its last 15 s).
+# 3 x 2 x 2 x 3 = 36 grid points x 2 seeds = 72 samples of 30 s (a few minutes on 2 cores).
+# Wider: more seeds (samples: 10), a finer period grid (0.02 ... 0.1), GNSS latency 25 steps
+# (docs/sensors.md's run), IMU latency (sensors.imu.latency: {grid: [1, 5, 10]}), jitter
+# (sensors.gnss.jitter: {integers: [0, 10]}), duration: 60.0 (the late window: its last 15 s).
 description: Q^c + Q^u on estimated state, by GNSS and IMU grade, GNSS latency and control period
 base: paper_path_sailing_compensated_rtk
 samples: 2            # seeds: every grid point runs once per draw, each draw its own seed
@@ -21,5 +21,5 @@ pass:
 parameters:
   sensors.gnss.preset: {grid: [rtk, sbas, standalone]}
   sensors.imu.preset: {grid: [vrx, tactical]}          # tactical: every IMU sigma / 10
-  sensors.gnss.latency: {grid: [5, 25, 50]}            # plant steps (dt 0.01 s): 50, 250, 500 ms
+  sensors.gnss.latency: {grid: [5, 50]}                # plant steps (dt 0.01 s): 50, 500 ms
   controller.control_period: {grid: [0.02, 0.05, 0.1]} # s: 50, 20, 10 Hz

@@ -3,7 +3,8 @@
 #   ship-sim sweep sweeps/sensing_los_pid.yaml --out runs/sensing_los_pid
 # Its base (sweeps/bases/river_bend_los_pid_rtk.yaml) adds the sensors and the estimator of
 # paper_path_sailing_compensated_rtk to river_bend_los_pid, the controller at 20 Hz on odometry/filtered.
-# 3 x 2 x 3 x 4 = 72 grid points x 2 seeds = 144 samples of 30 s.
+# 3 x 2 x 2 x 3 = 36 grid points x 2 seeds = 72 samples of 30 s (wider: as sweeps/sensing.yaml;
+# sweeps/sensing_period_los_pid.yaml goes on to 2 s).
 description: LOS + PID on estimated state, by GNSS and IMU grade, GNSS latency and control period
 base: bases/river_bend_los_pid_rtk.yaml
 samples: 2
@@ -15,5 +16,5 @@ pass:
 parameters:
   sensors.gnss.preset: {grid: [rtk, sbas, standalone]}
   sensors.imu.preset: {grid: [vrx, tactical]}
-  sensors.gnss.latency: {grid: [5, 25, 50]}
-  controller.control_period: {grid: [0.05, 0.1, 0.2, 0.5]}
+  sensors.gnss.latency: {grid: [5, 50]}
+  controller.control_period: {grid: [0.05, 0.2, 0.5]}
