@@ -45,10 +45,15 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ship_bringup.processes import NODE_MODULES
+from ship_bringup.processes import node_module
 from ship_bringup.scenario import Scenario, ScenarioError, load_scenario
 
-SIMULATED_NODES = ("plant", "controller", "disturbance")  # what a sample runs (the recorder: nothing)
+# what a sample runs (the recorder: nothing)
+SIMULATED_NODES = ("plant", "controller", "disturbance", "sensors", "estimator")
+# The estimator models the sensors by the sensor node's values (docs/sensors.md: "give it the
+# sensor node's"): a sample that sets one of these on the sensors sets the estimator's too,
+# unless it sets the estimator's itself (a deliberately mismatched filter).
+ESTIMATOR_FOLLOWS_SENSORS = ("gnss.preset", "imu.preset", "imu.rate", "compass.sigma")
 KINDS = ("uniform", "normal", "choice", "integers", "grid")
 SAMPLINGS = ("lhs", "random")
 TOP_KEYS = {"base", "samples", "seed", "duration", "sampling", "pass", "parameters", "description"}
@@ -307,7 +312,7 @@ def declarations(sweep: Sweep) -> dict[str, dict]:
     import rclpy
     from rcl_interfaces.msg import ParameterType
 
-    from ship_bringup.validate import NODE_CLASSES
+    from ship_bringup.validate import CLASSES_BY_MODULE, NODE_CLASSES
 
     names = {"bool": ParameterType.PARAMETER_BOOL, "integer": ParameterType.PARAMETER_INTEGER}
     names |= {"double": ParameterType.PARAMETER_DOUBLE, "string": ParameterType.PARAMETER_STRING}
@@ -328,8 +333,12 @@ def declarations(sweep: Sweep) -> dict[str, dict]:
             rclpy.init(args=args, context=context, domain_id=0)
         node = None
         try:
-            module = importlib.import_module(NODE_MODULES[node_name])
-            node = getattr(module, NODE_CLASSES[node_name])(context=context, start_parameter_services=False)
+            # the module the runner starts for this section (a `baseline` group: BaselineControllerNode's)
+            name = node_module(node_name, sweep.base.parameters.get(node_name))
+            module = importlib.import_module(name)
+            node = getattr(module, CLASSES_BY_MODULE.get(name, NODE_CLASSES[node_name]))(
+                context=context, start_parameter_services=False
+            )
             for d in (d for d in sweep.parameters if d.node == node_name):
                 if not node.has_parameter(d.name):
                     declared = sorted(n for n in node._parameters if not n.startswith("use_sim_time"))
@@ -527,6 +536,12 @@ def sample_overrides(sweep_or_base: Scenario, sample: dict, duration: float | No
         overrides[node][name] = value
     if "disturbance" in overrides and "disturbance.seed" not in sample["parameters"]:
         overrides["disturbance"]["seed"] = int(sample["seed"])
+    if "sensors" in overrides and "sensors.seed" not in sample["parameters"]:
+        overrides["sensors"]["seed"] = int(sample["seed"])  # its own noise and jitter, as the sea's
+    if "sensors" in overrides and "estimator" in overrides:
+        for name in ESTIMATOR_FOLLOWS_SENSORS:
+            if name in overrides["sensors"] and f"estimator.{name}" not in sample["parameters"]:
+                overrides["estimator"][name] = overrides["sensors"][name]
     if duration is not None:
         overrides["plant"]["duration"] = float(duration)
     return overrides
