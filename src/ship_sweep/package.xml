@@ -15,6 +15,9 @@
   <exec_depend>ship_plant</exec_depend>
   <exec_depend>ship_controller</exec_depend>
   <exec_depend>ship_disturbance</exec_depend>
+  <exec_depend>ship_sensors</exec_depend>
+  <exec_depend>ship_graph</exec_depend>  <!-- the engine: the sensed samples' odometry messages -->
+  <exec_depend>nav_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
