@@ -16,6 +16,10 @@ group: curve, speed, direction) or a set point [x, y, psi] to hold.
 - mechanical energy sum |tau . nu| dt (tau the control wrench, nu the body velocity; the
   wrench is held over a step) and total variation sum_k sum_i |tau_{k+1,i} - tau_{k,i}|
   (N and N m summed as numbers: chatter);
+- with the task's `wrench_limit` ({axis: [min, max]} of surge X N, sway Y N, yaw N N m: what
+  the ship's actuators can give, ship_sweep.tuning.attainable_wrench): `beyond_reach`, the
+  fraction of the steps whose wrench is outside it on any of the three axes, and
+  `beyond_reach_peak`, the largest |tau_i| / limit_i (> 1: beyond reach at least once);
 - failure: diverged (the plant stopped the run: state_limits, a non-finite state, or the run
   ended before its duration) or off the corridor (|e| > corridor), the earlier of the two.
 """
@@ -27,6 +31,7 @@ import math
 import numpy as np
 
 LATE_FRACTION = 0.75  # "late": t >= t0 + 0.75 (t_end - t0), as analysis.metrics
+AXES = {"surge": 0, "sway": 1, "yaw": 5}  # the wrench_limit's axes: tau's rows X, Y, N
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
@@ -92,6 +97,8 @@ def score(
         "total_variation": float(np.sum(np.abs(np.diff(tau, axis=0)))),
         "duration_s": float(t[-1] - t[0]),
     }
+    if task.get("wrench_limit"):
+        out |= beyond_reach(tau, task["wrench_limit"])
     failed_at, failure = math.inf, ""
     if diverged_at_s is not None and math.isfinite(diverged_at_s):
         failed_at, failure = float(diverged_at_s), "diverged"
@@ -106,6 +113,21 @@ def score(
         "failure": failure,
     }
     return out
+
+
+def beyond_reach(tau: np.ndarray, limit: dict) -> dict[str, float]:
+    """The fraction of steps whose wrench is outside limit ({axis: [min, max]}) on any axis of
+    AXES, and the peak of |tau_i| / bound_i (the bound of tau_i's sign: surge's astern is smaller)."""
+    tau = np.asarray(tau, dtype=float)
+    outside = np.zeros(len(tau), dtype=bool)
+    peak = 0.0
+    for axis, (low, high) in limit.items():
+        x = tau[:, AXES[axis]]
+        outside |= ~((x >= low) & (x <= high))  # NaN counts as beyond
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(x >= 0, x / high, x / low)
+        peak = max(peak, float(np.nanmax(ratio)) if len(x) else 0.0)
+    return {"beyond_reach": float(outside.mean()) if len(tau) else 0.0, "beyond_reach_peak": peak}
 
 
 def track(t: np.ndarray, states: np.ndarray, task: dict, every: int = 10) -> dict[str, list[float]]:

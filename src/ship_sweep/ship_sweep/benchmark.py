@@ -30,6 +30,7 @@ import argparse
 import contextlib
 import copy
 import dataclasses
+import functools
 import json
 import math
 import os
@@ -357,17 +358,32 @@ def scenario_of(bench: Benchmark, controller: str | None, task: str, condition: 
 
 
 def score_spec(bench: Benchmark, task: str) -> dict:
+    """The scoring of a task's runs; its wrench_limit is the catamaran's actuators' reach at the
+    task's speed (tuning.attainable_wrench): score.beyond_reach, what the tune's feasibility reads."""
     t = bench.tasks[task]
     if t.path:
+        speed = float(t.path.get("speed", 1.0))
         return {
             "path": {
                 "curve": t.path["curve"],
-                "speed": float(t.path.get("speed", 1.0)),
+                "speed": speed,
                 "direction": int(t.path.get("direction", 1)),
             },
             "corridor": bench.corridor,
+            "wrench_limit": _reach(speed),
         }
-    return {"setpoint": t.setpoint, "corridor": bench.corridor}
+    return {"setpoint": t.setpoint, "corridor": bench.corridor, "wrench_limit": _reach(0.0)}
+
+
+@functools.lru_cache(maxsize=16)
+def _reach_cached(speed: float) -> str:
+    from .tuning import attainable_wrench
+
+    return json.dumps(attainable_wrench(speed))
+
+
+def _reach(speed: float) -> dict:
+    return json.loads(_reach_cached(speed))
 
 
 def _run(
@@ -564,7 +580,7 @@ def _todo(chunks: list[list[dict]], done: set[int]) -> list[list[dict]]:
 def tune_results(bench: Benchmark, rows: list[dict]) -> dict[tuple[str, str], dict]:
     """(controller, task) -> the tune's outcome from its training rows: the objective of every grid
     point, the rule's and the tuned point's (tuning.best: the lowest, a tie keeps the rule)."""
-    from .tuning import best, failed, objective
+    from .tuning import best, failed, infeasible, objective
 
     tune = bench.tune
     by: dict[tuple[str, str], dict[tuple[float, float], list[dict]]] = {}
@@ -573,7 +589,8 @@ def tune_results(bench: Benchmark, rows: list[dict]) -> dict[tuple[str, str], di
         by.setdefault((r["controller"], r["task"]), {}).setdefault(point, []).append(r)
     out = {}
     for key, points in by.items():
-        values = {p: objective(points[p], tune.objective, tune.failure_penalty) for p in tune.points()}
+        reach = tune.max_beyond_reach
+        values = {p: objective(points[p], tune.objective, tune.failure_penalty, reach) for p in tune.points()}
         chosen = best(values)
         out[key] = {
             "point": chosen,
@@ -581,19 +598,31 @@ def tune_results(bench: Benchmark, rows: list[dict]) -> dict[tuple[str, str], di
             "tuned": values[chosen],
             "grid": values,
             "failed": {p: sum(failed(r, tune.objective) for r in points[p]) for p in tune.points()},
+            "infeasible": {p: sum(infeasible(r, reach) for r in points[p]) for p in tune.points()},
+            "beyond_reach": {p: _largest(points[p], "score.beyond_reach") for p in tune.points()},
         }
     return out
+
+
+def _largest(rows: list[dict], key: str) -> float:
+    """The largest finite row[key] of the rows (NaN if none has one)."""
+    values = [float(r[key]) for r in rows if r.get(key) is not None and math.isfinite(float(r[key]))]
+    return max(values) if values else float("nan")
 
 
 def write_tuned_gains(bench: Benchmark, results: dict[tuple[str, str], dict], out: Path) -> Path:
     """DIR/tuned_gains.yaml: per tuned controller x task the chosen factors, the pairs they give the
     law, its own gains there, and the objective of the rule and of the tuned point on the training seeds."""
-    from .tuning import at_edge, law_gains, lookup, pair_names, pairs_at
+    from .tuning import at_edge, at_reach, law_gains, lookup, pair_names, pairs_at
 
     tune = bench.tune
     doc = {
         "objective": f"mean score.{tune.objective} over the training runs; a failed run counts "
-        f"{tune.failure_penalty:g}",
+        f"{tune.failure_penalty:g}, and so does an infeasible one",
+        "feasibility": f"a training run whose ideal wrench is beyond the actuators' reach (reach, N and "
+        f"N m) on surge, sway or yaw for more than {tune.max_beyond_reach:g} of its steps is infeasible "
+        f"(counts failure_penalty)",
+        "reach": {t: score_spec(bench, t)["wrench_limit"] for t in bench.tasks},
         "conditions": list(tune.conditions),
         "training_seeds": list(tune.seeds),
         "duration_s": tune.duration,
@@ -616,8 +645,16 @@ def write_tuned_gains(bench: Benchmark, results: dict[tuple[str, str], dict], ou
             "tuned_pairs": tuned_pairs,
             "tuned_gains": law_gains(controller, tuned_section),
             "at_edge": at_edge(tune, (b, d)),
+            "at_reach": at_reach(tune, (b, d), result["infeasible"]),
             "grid": [
-                {"bandwidth": p[0], "damping": p[1], "objective": v, "failed": result["failed"][p]}
+                {
+                    "bandwidth": p[0],
+                    "damping": p[1],
+                    "objective": v,
+                    "failed": result["failed"][p],
+                    "infeasible": result["infeasible"][p],
+                    "beyond_reach_max": result["beyond_reach"][p],
+                }
                 for p, v in result["grid"].items()
             ],
         }

@@ -43,6 +43,7 @@ KEYS = {
     "duration",
     "objective",
     "failure_penalty",
+    "max_beyond_reach",
 }
 DEFAULTS = {
     "bandwidth": (0.5, 1.0, 2.0),
@@ -50,6 +51,7 @@ DEFAULTS = {
     "seeds": (1001, 1002),
     "objective": "cross_track_late_rms",
     "failure_penalty": 1000.0,
+    "max_beyond_reach": 0.05,
 }
 OBJECTIVES = (  # score columns the tune may minimise: errors of the task (m, m s, rad, m/s)
     "cross_track_rms",
@@ -78,6 +80,9 @@ class Tune:
     duration: float  # s of a training run
     objective: str  # a score column, minimised
     failure_penalty: float  # the objective's value for a failed training run
+    max_beyond_reach: float = DEFAULTS["max_beyond_reach"]  # a training run whose ideal wrench is
+    # beyond the actuators' reach (attainable_wrench) for more than this fraction of its steps is
+    # infeasible: it counts failure_penalty (0: at any step; 1: no limit)
 
     def points(self) -> list[tuple[float, float]]:
         """(b, d) of the grid, the rule's (1, 1) first: a tie keeps the rule."""
@@ -93,6 +98,16 @@ def at_edge(tune: Tune, point: tuple[float, float]) -> list[str]:
         if len(grid) > 1 and value in (min(grid), max(grid)):
             out.append(f"{name} {value:g} is the grid's {'largest' if value == max(grid) else 'smallest'}")
     return out
+
+
+def at_reach(tune: Tune, point: tuple[float, float], infeasible: dict[tuple[float, float], int]) -> str:
+    """Whether the actuators' reach, not the objective, stopped the bandwidth: the next larger
+    bandwidth of the grid at the point's damping had an infeasible training run ("" if not)."""
+    larger = sorted(b for b in tune.bandwidth if b > point[0])
+    if larger and infeasible.get((larger[0], point[1]), 0):
+        n = infeasible[(larger[0], point[1])]
+        return f"bandwidth {larger[0]:g} is beyond the actuators' reach ({n} infeasible training runs)"
+    return ""
 
 
 def _factors(at: str, value) -> tuple[float, ...]:
@@ -180,6 +195,9 @@ def parse_tune(
         or not (math.isfinite(penalty) and penalty > 0)
     ):
         raise TuneError(f"{at}.failure_penalty: must be a positive number, got {penalty!r}")
+    reach = data.get("max_beyond_reach", DEFAULTS["max_beyond_reach"])
+    if isinstance(reach, bool) or not isinstance(reach, (int, float)) or not (0 <= reach <= 1):
+        raise TuneError(f"{at}.max_beyond_reach: a fraction of the run in [0, 1], got {reach!r}")
     bandwidth = _factors(f"{at}.bandwidth", data.get("bandwidth", list(DEFAULTS["bandwidth"])))
     damping = _factors(f"{at}.damping", data.get("damping", list(DEFAULTS["damping"])))
     if len(bandwidth) * len(damping) > MAX_POINTS:
@@ -195,6 +213,7 @@ def parse_tune(
         float(tune_duration),
         objective,
         float(penalty),
+        float(reach),
     )
 
 
@@ -236,15 +255,58 @@ def lookup(section: dict, dotted: str) -> float:
     return float(getattr(PathSpec(""), key))
 
 
-def failed(row: dict, key: str) -> bool:
-    """A training run the objective cannot count: an error, a failed run, or no finite score.KEY."""
+def attainable_wrench(speed: float, actuator_file: str = "", vessel_file: str = "") -> dict[str, list[float]]:
+    """What the actuator set can give at all on each horizontal axis, at surge speed `speed` (m/s
+    through the water, the task's path speed; 0 holding a set point): {"surge": [X_min, X_max] N,
+    "sway": [Y_min, Y_max] N, "yaw": [N_min, N_max] N m}.
+
+    From the allocation's own model (ActuatorSet.force_matrix at nu = (speed, 0, ..., 0), the
+    vessel's rho_water): tau = B f with f in [f_min, f_max], so the extremes of tau_i are
+    sum_j B_ij f_max_j for B_ij > 0 plus B_ij f_min_j for B_ij < 0 (and the reverse), every other
+    axis free.  That is the widest the axis can reach whatever the others do: a demand beyond it
+    cannot be met by any allocation (a necessary condition, so no demand the ship could meet is
+    counted against a gain).  The rudders' lift is force_matrix's, with the slipstream of full
+    thrust (the most a rudder gives).  The catamaran at 1 m/s: surge -24 .. 40 kN (2 x 20 kN
+    ahead, 2 x 12 kN astern), sway +-28.0 kN, yaw +-305 kN m (docs/benchmark.md)."""
+    from ship_plant.actuators import load_actuator_set
+    from ship_plant.vessel import load_vessel
+
+    actuators = load_actuator_set(actuator_file or None)
+    rho = float(load_vessel(vessel_file or None)["rho_water"])
+    B, low, high = actuators.force_matrix(np.array([float(speed), 0.0, 0.0, 0.0, 0.0, 0.0]), rho)
+    out = {}
+    for axis, row in (("surge", 0), ("sway", 1), ("yaw", 5)):
+        b = B[row]
+        out[axis] = [
+            float(np.sum(np.where(b > 0, b * low, b * high))) + 0.0,
+            float(np.sum(np.where(b > 0, b * high, b * low))) + 0.0,
+        ]
+    return out
+
+
+def infeasible(row: dict, max_beyond_reach: float) -> bool:
+    """A run whose ideal wrench was beyond the actuators' reach (score.beyond_reach, the fraction of
+    its steps) for more than max_beyond_reach of the run: gains this ship cannot carry out."""
+    v = row.get("score.beyond_reach")
+    return max_beyond_reach < 1.0 and v is not None and not (v <= max_beyond_reach)
+
+
+def failed(row: dict, key: str, max_beyond_reach: float = 1.0) -> bool:
+    """A training run the objective cannot count: an error, a failed run, no finite score.KEY, or
+    (max_beyond_reach < 1) a run beyond the actuators' reach (infeasible)."""
     v = row.get(f"score.{key}")
-    return row.get("status") == "error" or bool(row.get("score.failed")) or v is None or not math.isfinite(v)
+    return (
+        row.get("status") == "error"
+        or bool(row.get("score.failed"))
+        or v is None
+        or not math.isfinite(v)
+        or infeasible(row, max_beyond_reach)
+    )
 
 
-def objective(rows: list[dict], key: str, penalty: float) -> float:
-    """Mean over the rows of score.KEY, a failed run (failed) counting penalty."""
-    values = [penalty if failed(r, key) else float(r[f"score.{key}"]) for r in rows]
+def objective(rows: list[dict], key: str, penalty: float, max_beyond_reach: float = 1.0) -> float:
+    """Mean over the rows of score.KEY, a failed or infeasible run (failed) counting penalty."""
+    values = [penalty if failed(r, key, max_beyond_reach) else float(r[f"score.{key}"]) for r in rows]
     return float(np.mean(values)) if values else float("nan")
 
 
