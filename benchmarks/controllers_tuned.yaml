@@ -38,6 +38,6 @@ tune:
   duration: 30.0               # s of a training run: its late quarter is 22.5-30 s
   objective: cross_track_late_rms   # mean over the training runs, m; a failed run counts failure_penalty
   failure_penalty: 1000.0      # and so does an infeasible run:
-  max_beyond_reach: 0.05       # a training run whose ideal wrench is beyond the actuators' reach on surge,
-                               # sway or yaw (catamaran_actuators.yaml at the task's speed) for more than 5 %
-                               # of its steps is infeasible (docs/benchmark.md#the-actuators-reach)
+  max_beyond_reach: 0.0        # a training run whose ideal wrench is beyond the actuators' reach on surge,
+                               # sway or yaw (catamaran_actuators.yaml at the task's speed) at any step is
+                               # infeasible (docs/benchmark.md#the-actuators-reach)

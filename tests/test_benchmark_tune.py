@@ -42,8 +42,9 @@ def test_tune_end_to_end_and_resume(tmp_path):
     }
     assert all(r["condition"] == "uncertain" and r["status"] == "ok" for r in training)
     # bandwidth 16 sails (not failed) with the smallest late cross-track of the grid, but its ideal
-    # wrench is beyond the actuators' reach for more than 5 % of the run: infeasible, so not chosen
-    # (measured: beyond reach 48 % and 77 % of the steps, peak 3.1 and 6.9 x the reach)
+    # wrench is beyond the actuators' reach (at any step: the default): infeasible, so not chosen
+    # (measured: beyond reach 48 % and 77 % of the steps, peak 3.1 and 6.9 x the reach; 1 and 2
+    # within it throughout, peak 0.07 and 0.25)
     at = {b: [r for r in training if r["param.bandwidth"] == b] for b in (1.0, 2.0, 16.0)}
     assert not any(r["score.failed"] for r in training)
     plain = {
@@ -51,8 +52,10 @@ def test_tune_end_to_end_and_resume(tmp_path):
     }
     assert plain[16.0] < plain[2.0] < plain[1.0], plain  # without the reach, 16 would win
     assert all(r["score.beyond_reach"] > 0.05 and r["score.beyond_reach_peak"] > 1.0 for r in at[16.0])
-    assert all(r["score.beyond_reach"] <= 0.05 for r in at[1.0] + at[2.0])
-    assert all(tuning.infeasible(r, 0.05) for r in at[16.0])
+    assert all(
+        r["score.beyond_reach"] == 0.0 and r["score.beyond_reach_peak"] <= 1.0 for r in at[1.0] + at[2.0]
+    )
+    assert all(tuning.infeasible(r, 0.0) for r in at[16.0])
     runs = sorted((r["controller"], r["condition"], r["seed"]) for r in rows)
     assert runs == sorted(
         (c, k, s)
@@ -78,7 +81,7 @@ def test_tune_end_to_end_and_resume(tmp_path):
     assert result["at_reach"] == "bandwidth 16 is beyond the actuators' reach (2 infeasible training runs)"
     grid = {g["bandwidth"]: g for g in result["grid"]}
     assert grid[16.0]["infeasible"] == 2 and grid[16.0]["objective"] == 1000.0
-    assert grid[2.0]["infeasible"] == 0 and grid[2.0]["beyond_reach_max"] <= 0.05
+    assert grid[2.0]["infeasible"] == 0 and grid[2.0]["beyond_reach_max"] == 0.0 and result["feasible"]
     assert doc["reach"]["circle"] == tuning.attainable_wrench(1.0)  # circle_nominal sails at 1 m/s
     assert result["tuned_pairs"]["path.alpha"] == b * b * 1.0
     # the tuned rows ran at the chosen point, the rule rows at the rule (no parameters)

@@ -646,6 +646,7 @@ def write_tuned_gains(bench: Benchmark, results: dict[tuple[str, str], dict], ou
             "tuned_gains": law_gains(controller, tuned_section),
             "at_edge": at_edge(tune, (b, d)),
             "at_reach": at_reach(tune, (b, d), result["infeasible"]),
+            "feasible": result["infeasible"][(b, d)] == 0,  # false: no grid point was, the rule is kept
             "grid": [
                 {
                     "bandwidth": p[0],
@@ -664,9 +665,18 @@ def write_tuned_gains(bench: Benchmark, results: dict[tuple[str, str], dict], ou
 
 
 def _say_edges(bench: Benchmark, results: dict[tuple[str, str], dict]) -> None:
-    """One line on stderr for the tuned points at an edge of the grid (tuned_gains.yaml: at_edge)."""
+    """A line on stderr for the tuned points at an edge of the grid (tuned_gains.yaml: at_edge), and one
+    for those where no point was within the actuators' reach (feasible: false)."""
     from .tuning import at_edge
 
+    nowhere = [f"{c} on {t}" for (c, t), r in sorted(results.items()) if r["infeasible"][r["point"]]]
+    if nowhere:
+        print(
+            f"ship-sim benchmark: tune: no grid point within the actuators' reach (the rule's gains kept; "
+            f"{TUNED_GAINS}: feasible): {', '.join(nowhere)}",
+            file=sys.stderr,
+            flush=True,
+        )
     edges = [f"{c} on {t}" for (c, t), r in sorted(results.items()) if at_edge(bench.tune, r["point"])]
     if edges:
         print(

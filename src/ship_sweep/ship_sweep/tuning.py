@@ -51,7 +51,7 @@ DEFAULTS = {
     "seeds": (1001, 1002),
     "objective": "cross_track_late_rms",
     "failure_penalty": 1000.0,
-    "max_beyond_reach": 0.05,
+    "max_beyond_reach": 0.0,
 }
 OBJECTIVES = (  # score columns the tune may minimise: errors of the task (m, m s, rad, m/s)
     "cross_track_rms",
