@@ -20,7 +20,11 @@ away.
 The grid is every (b, d) of `bandwidth` x `damping`, with the rule's (1, 1) always in it, so the
 tuned point is never worse than the rule on the training seeds.  Its objective is the mean over
 the training runs (the tune's conditions x training seeds) of one score column (default the late
-cross-track RMS, m), a failed run counting `failure_penalty` instead.  A grid, not an optimizer:
+cross-track RMS, m), a failed run counting `failure_penalty` instead, and so does an infeasible
+one: a run whose ideal wrench is beyond the actuators' reach (attainable_wrench: what the
+catamaran's actuator set gives at all on surge, sway and yaw) for more than `max_beyond_reach` of
+its steps (default 0: at any step).  Without it there is no optimum to find: with an ideal wrench
+more bandwidth always tracks better, and the grid's edge chose.  A grid, not an optimizer:
 every point of one controller x task is a ship of one batch (the engine stacks the law's ships,
 each its own gains), it is deterministic, and its points are reported.
 """
