@@ -2,7 +2,7 @@
 # every baseline also runs as "NAME (tuned)", at the best of a grid of bandwidth and damping factors on
 # its tracking pairs, found on training seeds 1001 and 1002 of the uncertain river (never scored).
 # Everything but the tune section is controllers.yaml's (tests/test_benchmark_tune.py checks it).
-# 468 training runs of 30 s (18 grid points x 13 controller x task pairs x 2 seeds), and 143 more scored runs.
+# 780 training runs of 30 s (30 grid points x 13 controller x task pairs x 2 seeds), and 143 more scored runs.
 #   ship-sim benchmark benchmarks/controllers_tuned.yaml --out DIR
 duration: 60.0        # s of each run (dt 0.01 s: the tasks' scenarios)
 seeds: 10             # disturbance seeds of a condition with a disturbance (--seeds N)
@@ -32,7 +32,7 @@ tune:
   bandwidth: [0.5, 1.0, 2.0, 4.0, 8.0, 16.0]   # factors on omega_n of the law's tracking pairs (1: the
                                # rule); without a reach limit the largest of [0.5, 1, 2] and of [1, 2, 4]
                                # won for all 13 controller x task pairs
-  damping: [0.7, 1.0, 1.4]     # factors on zeta
+  damping: [0.5, 0.7, 1.0, 1.4, 2.0]   # factors on zeta
   seeds: [1001, 1002]          # training seeds of the uncertain river: never scored (1 .. 10 are)
   conditions: [uncertain]      # nominal has no seed: its one run is the scored one
   duration: 30.0               # s of a training run: its late quarter is 22.5-30 s
