@@ -33,6 +33,7 @@ import math
 import signal
 import sqlite3
 import time
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -611,8 +612,13 @@ def finish(node: RecorderNode, executor=None, publishers_gone_s: float = PUBLISH
 
 
 def _publishers_matched(node: RecorderNode) -> bool:
+    """A recorded topic still has a publisher other than the recorder itself (its own
+    /parameter_events writer is matched with its reader there: counted, it kept every run's
+    recorder waiting the whole publishers_gone_s, 2 s, before it closed the bag)."""
+    own = Counter(p.topic_name for p in node.publishers)
     return any(
-        t.subscription is not None and t.subscription.get_publisher_count() for t in node.topics.values()
+        t.subscription is not None and t.subscription.get_publisher_count() > own[t.name]
+        for t in node.topics.values()
     )
 
 
