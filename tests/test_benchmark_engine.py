@@ -8,6 +8,7 @@ import subprocess
 
 import pyarrow.parquet as pq
 from benchmark_cli import ENV, REPO, TINY, VENV_BIN, cli
+from child_processes import stop
 
 from ship_sweep import benchmark
 
@@ -56,7 +57,6 @@ def test_resume_keeps_the_rows_done_and_runs_the_rest(tmp_path):
 def test_scheduler_a_dask_scheduler_and_a_worker_as_processes_give_the_in_process_table(tmp_path):
     """--scheduler against `dask scheduler` and `dask worker` started from the venv as processes on
     localhost: the table of the same runs stepped here, in this process, byte for byte."""
-    import signal
     import socket
 
     from distributed import Client
@@ -94,15 +94,7 @@ def test_scheduler_a_dask_scheduler_and_a_worker_as_processes_give_the_in_proces
         here = [row for chunk in benchmark.plan(bench) for row in run_batch(chunk)]
         assert (out / "table.md").read_text() == benchmark.table(here)
     finally:
-        for p in processes:
-            if p.poll() is None:
-                p.send_signal(signal.SIGTERM)
-        for p in processes:
-            try:
-                p.wait(10)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait(5)
+        stop(processes)
 
 
 def test_each_baseline_sails_the_uncertain_river_without_failure(tmp_path):

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from child_processes import stop
 
 from ship_sweep.design import SweepError, design, load_sweep
 from ship_sweep.execution import read_rows, run_sweep
@@ -100,18 +101,6 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def _stop(processes: list[subprocess.Popen]) -> None:
-    for p in processes:
-        if p.poll() is None:
-            p.send_signal(signal.SIGTERM)
-    for p in processes:
-        try:
-            p.wait(10)
-        except subprocess.TimeoutExpired:
-            p.kill()
-            p.wait(5)
-
-
 def test_a_dask_scheduler_and_two_workers_give_the_same_rows(sweep_file, local_run, tmp_path):
     from distributed import Client
 
@@ -150,7 +139,7 @@ def test_a_dask_scheduler_and_two_workers_give_the_same_rows(sweep_file, local_r
         assert summary["complete"]
         assert same_rows(read_rows(out), read_rows(local_run))
     finally:
-        _stop(processes)
+        stop(processes)
 
 
 def test_resume_after_kill_9_finishes_with_the_same_rows(sweep_file, local_run, tmp_path):

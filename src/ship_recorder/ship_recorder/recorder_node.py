@@ -329,7 +329,7 @@ class RecorderNode(Node):
 
     def _reader(self, msg_class: type, name: str, qos: QoSProfile) -> Subscription:
         """A subscription of this node that no executor services: its messages wait in the reader
-        until take_leftovers takes them, every 0.1 s and at the end.
+        until take_queued takes them, every 0.1 s and at the end.
 
         Taken one by one by the executor, each message woke the recorder (DDS's listener thread,
         then the executor): on two cores those wake-ups took the lockstep's core, at every one
@@ -378,7 +378,7 @@ class RecorderNode(Node):
             self._bag_failed(exc)
             return
         if self.plant_subscribed:
-            self.take_leftovers()
+            self.take_queued()
             if time.monotonic() - self._last_check >= 1.0:
                 self._last_check = time.monotonic()
                 self._check_publishers()
@@ -418,7 +418,7 @@ class RecorderNode(Node):
             and entry.subscription.get_publisher_count() > 0
         )
 
-    def take_leftovers(self) -> int:
+    def take_queued(self) -> int:
         """Take what is queued in every subscription (no executor takes them: _reader) and write
         it in the order of the messages' stamps (each topic in its own order, ties in the order
         of the topics): a bag written a tenth of a second at a time is written as in time, so its
@@ -599,10 +599,10 @@ def finish(node: RecorderNode, executor=None, publishers_gone_s: float = PUBLISH
         deadline = time.monotonic() + DRAIN_LIMIT_S
         gone_by = time.monotonic() + publishers_gone_s
         while time.monotonic() < deadline:
-            if node.take_leftovers():
+            if node.take_queued():
                 continue
             if time.monotonic() >= gone_by or not _publishers_matched(node):
-                node.take_leftovers()
+                node.take_queued()
                 break
             if executor is not None:
                 executor.spin_once(timeout_sec=0.01)
