@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from nav_msgs.msg import Odometry
 from rclpy.parameter import Parameter
 
 from ship_controller.controller_node import ControllerNode
-from ship_graph.messages import NS_PER_S, fill_odometry, ns_to_stamp
+from ship_graph.cdr import OdometrySample
+from ship_graph.messages import NS_PER_S
 from ship_plant.dynamics import ShipModel, make_state
 from ship_plant.integration import rk4_step, state_to_eta
 from ship_plant.vessel import load_vessel
@@ -49,9 +49,7 @@ def drive(node: ControllerNode, x0: np.ndarray, seconds: float):
     model = ShipModel(load_vessel())
     x, states = np.array(x0, float), []
     for k in range(round(seconds * NS_PER_S) // DT_NS):
-        odom = Odometry()
-        odom.header.stamp = ns_to_stamp(k * DT_NS)
-        node.on_odom(fill_odometry(odom, x))
+        node.on_odom(OdometrySample(k * DT_NS, x))
         w = wrenches.calls[-1][0][0].wrench
         tau = np.array([w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z])
         states.append(x)

@@ -28,12 +28,12 @@ from __future__ import annotations
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
-from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 
+from ship_graph.cdr import OdometrySample
 from ship_graph.lifecycle import run_node
-from ship_graph.messages import NS_PER_S, make_wrench, ns_to_stamp, stamp_to_ns, state_reader
+from ship_graph.messages import NS_PER_S, make_wrench, ns_to_stamp
 from ship_graph.odometry import OdometryAnswerer, declare_state_input
 from ship_graph.parameters import declare
 from ship_graph.topics import BODY_FRAME_ID, CONTROL_WRENCH_TOPIC, DEFAULT_NAMESPACE, WRITER_QOS
@@ -119,7 +119,6 @@ class BaselineControllerNode(Node):
         ]
         self._next_diagnostics_ns: int | None = None
         self.state_topic, self.control_period_ns = declare_state_input(d)
-        self.state_from = state_reader(self.state_topic)
         self.odometry = OdometryAnswerer(self, self.on_odom, reply_pub, topic=self.state_topic)
         where = (
             f"path {self.path.curve} = 0 at {self.path.speed} m/s"
@@ -178,12 +177,12 @@ class BaselineControllerNode(Node):
         msg.header.stamp = ns_to_stamp(t_ns)
         self.diag_pub.publish(msg)
 
-    def on_odom(self, msg: Odometry) -> None:
-        if self.control_period_ns and stamp_to_ns(msg.header.stamp) % self.control_period_ns:
+    def on_odom(self, sample: OdometrySample) -> None:
+        if self.control_period_ns and sample.stamp_ns % self.control_period_ns:
             return  # between control instants: the plant holds the last command
-        x = self.state_from(msg)
-        stamp = msg.header.stamp
-        t_ns = stamp_to_ns(stamp)
+        x = sample.state
+        stamp = sample.stamp
+        t_ns = sample.stamp_ns
         tau = self.law.step(x, t_ns / NS_PER_S)
         self.wrench_pub.publish(make_wrench(tau, stamp, self.body_frame_id))  # first: the plant waits for it
         if self.actuation is not None:  # the demand is on control/wrench; the plant steps on the commands

@@ -24,12 +24,12 @@ from dataclasses import replace
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
-from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 
+from ship_graph.cdr import OdometrySample
 from ship_graph.lifecycle import run_node
-from ship_graph.messages import NS_PER_S, make_wrench, ns_to_stamp, stamp_to_ns, state_reader
+from ship_graph.messages import NS_PER_S, make_wrench, ns_to_stamp
 from ship_graph.odometry import OdometryAnswerer, declare_state_input
 from ship_graph.parameters import declare, on_set_parameters
 from ship_graph.topics import BODY_FRAME_ID, CONTROL_WRENCH_TOPIC, DEFAULT_NAMESPACE, WRITER_QOS
@@ -188,7 +188,6 @@ class ControllerNode(Node):
             MultiArrayDimension(label=",".join(labels), size=len(labels), stride=len(labels))
         ]
         self.state_topic, self.control_period_ns = declare_state_input(d)
-        self.state_from = state_reader(self.state_topic)
         self.odometry = OdometryAnswerer(self, self.on_odom, reply_pub, topic=self.state_topic)
         actuated = "off: the ideal 6-DOF force on control/wrench"
         if self.actuation is not None:
@@ -316,11 +315,11 @@ class ControllerNode(Node):
             self.compensator.gains = replace(self.compensator.gains, **gains)
         return None
 
-    def on_odom(self, msg: Odometry) -> None:
-        if self.control_period_ns and stamp_to_ns(msg.header.stamp) % self.control_period_ns:
+    def on_odom(self, sample: OdometrySample) -> None:
+        if self.control_period_ns and sample.stamp_ns % self.control_period_ns:
             return  # between control instants: the plant holds the last command
-        x = self.state_from(msg)
-        t = stamp_to_ns(msg.header.stamp) / NS_PER_S
+        x = sample.state
+        t = sample.stamp_ns / NS_PER_S
         out = self.controller.step(x, t)
         if out.singular:
             self.get_logger().warning(
@@ -337,8 +336,8 @@ class ControllerNode(Node):
         self._worst_conditioning = min(self._worst_conditioning, out.conditioning)
         self._worst_residual = max(self._worst_residual, out.residual)
         self._damped_steps += int(out.damped)
-        stamp = msg.header.stamp
-        t_ns = stamp_to_ns(stamp)
+        stamp = sample.stamp
+        t_ns = sample.stamp_ns
         if self._next_diagnostics_ns is None or t_ns >= self._next_diagnostics_ns:
             self._publish_diagnostics(t_ns)
             self._next_diagnostics_ns = t_ns + self.diagnostics_period_ns

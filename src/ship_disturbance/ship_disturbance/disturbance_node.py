@@ -12,12 +12,12 @@ from __future__ import annotations
 from dataclasses import replace
 
 from geometry_msgs.msg import WrenchStamped
-from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
+from ship_graph.cdr import OdometrySample
 from ship_graph.lifecycle import run_node
-from ship_graph.messages import NS_PER_S, make_wrench, stamp_to_ns, state_from_odometry
+from ship_graph.messages import NS_PER_S, make_wrench
 from ship_graph.odometry import OdometryAnswerer
 from ship_graph.parameters import declare, on_set_parameters
 from ship_graph.topics import BODY_FRAME_ID, DEFAULT_NAMESPACE, DISTURBANCE_WRENCH_TOPIC, WRITER_QOS
@@ -96,13 +96,14 @@ class DisturbanceNode(Node):
         self.loads.conditions = replace(self.loads.conditions, **changes)
         return None
 
-    def on_odom(self, msg: Odometry) -> None:
-        x = state_from_odometry(msg)
-        wind, wave = self.loads.wrench(x, stamp_to_ns(msg.header.stamp) / NS_PER_S)
-        stamp = msg.header.stamp
-        self.pub.publish(make_wrench(wind + wave, stamp, self.body_frame_id))  # first: the plant waits on it
+    def on_odom(self, sample: OdometrySample) -> None:
+        t = sample.stamp_ns / NS_PER_S
+        wind, wave = self.loads.wrench(sample.state, t)
+        self.pub.publish(
+            make_wrench(wind + wave, sample.stamp, self.body_frame_id)
+        )  # first: the plant waits on it
         # the parts while the plant integrates (off the lockstep's path)
-        self.analysis.data = [stamp_to_ns(stamp) / NS_PER_S, *wind.tolist(), *wave.tolist()]
+        self.analysis.data = [t, *wind.tolist(), *wave.tolist()]
         self.analysis_pub.publish(self.analysis)
 
 

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import math
-import struct
-from dataclasses import dataclass
 
 import numpy as np
 from builtin_interfaces.msg import Time
@@ -29,9 +27,20 @@ def ns_to_stamp(t_ns: int) -> Time:
 
 def state_from_odometry(msg: Odometry) -> Array:
     """The plant's 13-state [position NED, quaternion w x y z, nu] from an Odometry message."""
+    return state_from_pose_twist(*odometry_pose_twist(msg))
+
+
+def state_from_pose_twist(pose: Array, twist: Array) -> Array:
+    """The 13-state from an odometry's pose (position, quaternion x y z w: the message's order)
+    and twist (linear, angular), in the plant's frames (NED, FRD) as they are."""
+    return np.array([*pose[:3], pose[6], *pose[3:6], *twist])
+
+
+def odometry_pose_twist(msg: Odometry) -> tuple[Array, Array]:
+    """An Odometry's pose (position, quaternion x y z w: the message's order) and twist arrays."""
     p, q = msg.pose.pose.position, msg.pose.pose.orientation
     v, w = msg.twist.twist.linear, msg.twist.twist.angular
-    return np.array([p.x, p.y, p.z, q.w, q.x, q.y, q.z, v.x, v.y, v.z, w.x, w.y, w.z])
+    return np.array([p.x, p.y, p.z, q.x, q.y, q.z, q.w]), np.array([v.x, v.y, v.z, w.x, w.y, w.z])
 
 
 # ENU <- NED and FLU <- FRD (each its own inverse): the half turns between the plant's frames and REP-103's
@@ -73,16 +82,15 @@ def _matrix_to_quaternion(R: Array) -> Array:
 def state_from_enu_odometry(msg: Odometry) -> Array:
     """The plant's 13-state (NED, FRD) from an Odometry in REP-103 frames (pose ENU, twist FLU),
     as the estimator publishes odometry/filtered."""
-    p, q = msg.pose.pose.position, msg.pose.pose.orientation
-    v, w = msg.twist.twist.linear, msg.twist.twist.angular
-    R_ned_frd = _NED_ENU @ _quaternion_to_matrix(q.w, q.x, q.y, q.z) @ _FRD_FLU
+    return state_from_enu_pose_twist(*odometry_pose_twist(msg))
+
+
+def state_from_enu_pose_twist(pose: Array, twist: Array) -> Array:
+    """state_from_pose_twist of a pose in ENU and a twist in FLU (REP-103)."""
+    qx, qy, qz, qw = pose[3:7]
+    R_ned_frd = _NED_ENU @ _quaternion_to_matrix(qw, qx, qy, qz) @ _FRD_FLU
     return np.concatenate(
-        [
-            _NED_ENU @ [p.x, p.y, p.z],
-            _matrix_to_quaternion(R_ned_frd),
-            _FRD_FLU @ [v.x, v.y, v.z],
-            _FRD_FLU @ [w.x, w.y, w.z],
-        ]
+        [_NED_ENU @ pose[:3], _matrix_to_quaternion(R_ned_frd), _FRD_FLU @ twist[:3], _FRD_FLU @ twist[3:]]
     )
 
 
@@ -92,6 +100,13 @@ def state_reader(topic: str):
     from .topics import FILTERED_ODOM_TOPIC
 
     return state_from_enu_odometry if topic == FILTERED_ODOM_TOPIC else state_from_odometry
+
+
+def pose_twist_reader(topic: str):
+    """state_reader's conversion of the pose and twist arrays (a serialized odometry read in place)."""
+    from .topics import FILTERED_ODOM_TOPIC
+
+    return state_from_enu_pose_twist if topic == FILTERED_ODOM_TOPIC else state_from_pose_twist
 
 
 def fill_odometry(msg: Odometry, x: Array) -> Odometry:
@@ -123,45 +138,6 @@ def make_wrench(tau: Array, stamp: Time, frame_id: str = BODY_FRAME_ID) -> Wrenc
 def wrench_rejection(msg: WrenchStamped, values: Array, frame_id: str, max_abs: float) -> str | None:
     """Why a wrench (values = wrench_to_array(msg)) must not be applied, or None if it is good."""
     return wrench_values_rejection(msg.header.frame_id, values, frame_id, max_abs)
-
-
-@dataclass(frozen=True)
-class SerializedWrench:
-    """What the plant reads of a serialized geometry_msgs/WrenchStamped (parse_wrench_stamped)."""
-
-    sec: int
-    nanosec: int
-    frame_id: str
-    values: Array  # (6,) force then torque
-
-    @property
-    def stamp_ns(self) -> int:
-        return self.sec * NS_PER_S + self.nanosec
-
-
-_CDR_ORDER = {b"\x00\x00": ">", b"\x00\x01": "<"}  # encapsulation kind: CDR big / little endian
-
-
-def parse_wrench_stamped(data: bytes) -> SerializedWrench | None:
-    """A serialized (CDR) geometry_msgs/WrenchStamped read without building the message, or None if
-    it is not one.
-
-    Deserializing a WrenchStamped into Python costs about 56 us, twice the plant's handling of
-    it: a flood of wrenches it only counts and refuses was paid mostly in deserialization.
-    Layout (XCDR1, aligned from the end of the 4-byte encapsulation header): int32 sec, uint32
-    nanosec, frame_id (uint32 length with the NUL, bytes), 6 float64 at the next multiple of 8.
-    """
-    order = _CDR_ORDER.get(bytes(data[:2]))
-    if order is None or len(data) < 16:
-        return None
-    sec, nanosec, length = struct.unpack_from(order + "iII", data, 4)
-    end = 16 + length
-    values_at = 4 + ((end - 4 + 7) & ~7)
-    if length == 0 or values_at + 48 > len(data):
-        return None
-    frame_id = bytes(data[16 : end - 1]).decode("utf-8", errors="replace")
-    values = np.frombuffer(data, dtype=order + "f8", count=6, offset=values_at).astype(float)
-    return SerializedWrench(sec, nanosec, frame_id, values)
 
 
 def wrench_values_rejection(frame: str, values: Array, frame_id: str, max_abs: float) -> str | None:

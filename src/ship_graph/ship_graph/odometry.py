@@ -8,9 +8,10 @@ from collections.abc import Callable
 from nav_msgs.msg import Odometry
 from rclpy.qos import HistoryPolicy
 
+from .cdr import OdometrySample, parse_odometry
 from .lifecycle import SHUTDOWN
-from .messages import NS_PER_S, stamp_to_ns, state_from_odometry
-from .topics import LATEST_READER_QOS, ODOM_TOPIC, STATE_TOPICS, sole_publisher
+from .messages import NS_PER_S, pose_twist_reader
+from .topics import LATEST_READER_QOS, ODOM_TOPIC, STATE_TOPICS, publishers_on_graph, sole_publisher
 
 # The largest forward jump of the odometry stamp a client accepts (simulated time): the plant
 # steps by dt <= 1 s (its parameter range), and a slow client may miss a few steps in real time.
@@ -18,7 +19,11 @@ MAX_ODOMETRY_STEP_NS = 5 * NS_PER_S
 
 
 class OdometryAnswerer:
-    """A client's odometry input: answer(msg) runs for each odometry the plant publishes.
+    """A client's odometry input: answer(sample) runs for each odometry the plant publishes.
+
+    The sample (ship_graph.cdr.OdometrySample) is the message's stamp and the 13-state in the
+    plant's frames, read from its serialized bytes in place (6 us, where rclpy's Odometry
+    object cost 136 us to deserialize), converted from REP-103 frames for odometry/filtered.
 
     Two rules of the graph live here, so every client keeps them:
     - Only the plant's odometry is answered: a message is refused while more than one
@@ -39,7 +44,7 @@ class OdometryAnswerer:
     def __init__(
         self,
         node,
-        answer: Callable[[Odometry], None],
+        answer: Callable[[OdometrySample], None],
         reply_publisher,
         poll_s: float = 0.005,
         topic: str = ODOM_TOPIC,
@@ -56,12 +61,14 @@ class OdometryAnswerer:
         self.observer = observer
         self.finite_only, self.also_ready = finite_only, also_ready
         self.ready = False
-        self.pending: Odometry | None = None
-        self._held: list[Odometry] = []  # keep_all: the odometry before pending, not yet answered
+        self.pending: OdometrySample | None = None
+        self._held: list[OdometrySample] = []  # keep_all: the odometry before pending, not yet answered
         self.keep_all = qos.history == HistoryPolicy.KEEP_ALL
         self.refused = 0
         self.last_stamp_ns: int | None = None
-        self.subscription = node.create_subscription(Odometry, topic, self._on_odom, qos)
+        self._state = pose_twist_reader(topic)
+        self.subscription = node.create_subscription(Odometry, topic, self._on_odom, qos, raw=True)
+        self._topic = self.subscription.topic_name  # resolved: the graph is asked by this name
         self._timer = node.create_timer(poll_s, self._answer_pending)
 
     def _matched(self) -> bool:
@@ -85,33 +92,30 @@ class OdometryAnswerer:
     def _stopped(self) -> bool:
         return SHUTDOWN.is_set() and not self.observer
 
-    def _on_odom(self, msg: Odometry) -> None:
+    def _on_odom(self, data: bytes) -> None:
         if self._stopped():
             return
         # both views: the matched count and the graph (discovery), whichever learns first
-        if (
-            not sole_publisher(self.subscription)
-            or self.node.count_publishers(self.subscription.topic_name) > 1
-        ):
+        if not sole_publisher(self.subscription) or publishers_on_graph(self.node, self._topic) > 1:
             self.refused += 1
-            topic = self.subscription.topic_name
             names = sorted(
                 f"{i.node_namespace.rstrip('/')}/{i.node_name}"
-                for i in self.node.get_publishers_info_by_topic(topic)
+                for i in self.node.get_publishers_info_by_topic(self._topic)
             )
             self.node.get_logger().error(
-                f"odometry refused: {len(names)} publishers on {topic} ({', '.join(names)}); "
+                f"odometry refused: {len(names)} publishers on {self._topic} ({', '.join(names)}); "
                 "only the plant may publish it",
                 throttle_duration_sec=1.0,
             )
             return
-        if self.finite_only and not all(math.isfinite(v) for v in state_from_odometry(msg)):
+        stamp, pose, twist = parse_odometry(data)
+        sample = OdometrySample(stamp, self._state(pose, twist))
+        if self.finite_only and not all(math.isfinite(v) for v in sample.state):
             self.node.get_logger().warning(
-                f"odometry stamped {stamp_to_ns(msg.header.stamp)} ns is not finite: ignored",
+                f"odometry stamped {stamp} ns is not finite: ignored",
                 throttle_duration_sec=1.0,
             )
             return
-        stamp = stamp_to_ns(msg.header.stamp)
         if self.last_stamp_ns is not None and not (
             self.last_stamp_ns < stamp <= self.last_stamp_ns + MAX_ODOMETRY_STEP_NS
         ):
@@ -127,11 +131,11 @@ class OdometryAnswerer:
             return
         self.last_stamp_ns = stamp
         if self.ready:
-            self.answer(msg)
+            self.answer(sample)
         else:
             if self.keep_all and self.pending is not None:
                 self._held.append(self.pending)
-            self.pending = msg
+            self.pending = sample
             self._answer_pending()
 
 

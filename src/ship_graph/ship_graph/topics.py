@@ -64,3 +64,10 @@ def sole_publisher(subscription) -> bool:
     a second writer's message never arrives while this says True.
     """
     return subscription.get_publisher_count() == 1
+
+
+def publishers_on_graph(node, resolved_topic: str) -> int:
+    """node.count_publishers of a resolved (fully qualified) topic name, as the lockstep asks it
+    at every step: rclpy's expands and validates the name at each call (12 us; this 2 us)."""
+    with node.handle:
+        return node.handle.get_count_publishers(resolved_topic)

@@ -33,15 +33,9 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
+from ship_graph.cdr import OdometryEncoder, encode_clock, parse_wrench_stamped
 from ship_graph.lifecycle import PLANT_EXIT_REASONS, SHUTDOWN, SHUTDOWN_SIGNAL, run_node, spin_until
-from ship_graph.messages import (
-    NS_PER_S,
-    fill_odometry,
-    make_wrench,
-    ns_to_stamp,
-    parse_wrench_stamped,
-    wrench_values_rejection,
-)
+from ship_graph.messages import NS_PER_S, make_wrench, ns_to_stamp, wrench_values_rejection
 from ship_graph.parameters import declare
 from ship_graph.topics import (
     ALL_READER_QOS,
@@ -53,6 +47,7 @@ from ship_graph.topics import (
     ODOM_TOPIC,
     WORLD_FRAME_ID,
     WRITER_QOS,
+    publishers_on_graph,
 )
 
 from .actuators import ActuatorSet, load_actuator_set
@@ -207,9 +202,10 @@ class PlantNode(Node):
         self._foreign_topic = ""  # the first of _own_topics another node was seen publishing
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", WRITER_QOS)
         self.diag_every = max(1, round(p["diagnostics_period"] * NS_PER_S / self.dt_ns))
-        self.odom = Odometry()
-        self.odom.header.frame_id = self.world_frame_id
-        self.odom.child_frame_id = self.body_frame_id
+        template = Odometry()
+        template.header.frame_id = self.world_frame_id
+        template.child_frame_id = self.body_frame_id
+        self.odom = OdometryEncoder(template)  # each step's odometry serialized in place
 
     def _declare_parameters(self) -> dict:
         d = lambda *a, **k: declare(self, *a, **k)  # noqa: E731
@@ -514,11 +510,10 @@ class PlantNode(Node):
         return self.step * self.dt_ns
 
     def publish_state(self) -> None:
-        stamp = ns_to_stamp(self.t_ns())
-        self.odom.header.stamp = stamp
-        self.odom_pub.publish(fill_odometry(self.odom, self.x))
+        t_ns = self.t_ns()
+        self.odom_pub.publish(self.odom.encode(t_ns, self.x))
         if self.clock_pub is not None:
-            self.clock_pub.publish(Clock(clock=stamp))
+            self.clock_pub.publish(encode_clock(t_ns))
         if self.step % self.diag_every == 0 and not self.finished():  # the last one: final_diagnostics
             self.publish_diagnostics()
 
@@ -577,13 +572,13 @@ class PlantNode(Node):
         )
 
     def _foreign_publishers(self) -> bool:
-        """A cheap look (4 us a topic) for what check_sole_publisher would refuse.
+        """A cheap look (2-3 us a topic) for what check_sole_publisher would refuse.
 
         Sticky: a foreign odometry or /clock publisher once seen is refused even if it left
         (two plants started together see each other; the faster one must not leave the
         other to run on as if alone)."""
         for topic in self._own_topics:
-            if self.count_publishers(topic) > 1:
+            if publishers_on_graph(self, topic) > 1:
                 self._foreign_topic = self._foreign_topic or topic
                 return True
         return self.extra_input_publishers == "stop" and any(

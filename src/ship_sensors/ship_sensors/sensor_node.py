@@ -20,13 +20,13 @@ from __future__ import annotations
 
 import numpy as np
 from geometry_msgs.msg import TwistWithCovarianceStamped
-from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, NavSatFix, NavSatStatus
 from std_msgs.msg import MultiArrayDimension, UInt64MultiArray
 
+from ship_graph.cdr import OdometrySample
 from ship_graph.lifecycle import run_node
-from ship_graph.messages import NS_PER_S, ns_to_stamp, stamp_to_ns, state_from_odometry
+from ship_graph.messages import NS_PER_S, ns_to_stamp
 from ship_graph.odometry import OdometryAnswerer
 from ship_graph.parameters import declare
 from ship_graph.topics import ALL_READER_QOS, DEFAULT_NAMESPACE, WRITER_QOS
@@ -218,10 +218,10 @@ class SensorNode(Node):
         return self.delivered_pub.get_subscription_count() >= self.min_subscribers
 
     # --- each step ------------------------------------------------------------------------
-    def on_odom(self, msg: Odometry) -> None:
-        t_ns = stamp_to_ns(msg.header.stamp)
+    def on_odom(self, sample: OdometrySample) -> None:
+        t_ns = sample.stamp_ns
         k = round(t_ns / (self.dt * NS_PER_S))
-        x = state_from_odometry(msg)
+        x = sample.state
         if not np.all(np.isfinite(x)):
             self.refused += 1
             self.get_logger().error(

@@ -73,10 +73,11 @@ class _Wire:
 class Sensing:
     """The graph's chain odom -> sensors -> estimator -> odometry/filtered, in-process.
 
-    The sensor and estimator node objects themselves: each plant state goes, as the plant's
-    odometry message, into SensorNode.on_odom; what it publishes (the fixes, IMU samples,
-    headings and `sensors/delivered`) goes into the EstimatorNode's own callbacks, in the order
-    the sensor node publishes it, and what the estimator publishes on odometry/filtered is read
+    The sensor and estimator node objects themselves: each plant state goes, as the sample its
+    OdometryAnswerer reads of the plant's odometry (ship_graph.cdr.OdometrySample), into
+    SensorNode.on_odom; what it publishes (the fixes, IMU samples, headings and
+    `sensors/delivered`) goes into the EstimatorNode's own callbacks, in the order the sensor
+    node publishes it, and what the estimator publishes on odometry/filtered is read
     back with the controller's state_reader.  So every formula, conversion (geodetic, ENU/FLU,
     quaternions) and message field is the nodes' code, and over DDS (keep-all readers, the
     estimator fusing a step once `sensors/delivered` says all of it arrived) the estimator gets
@@ -97,7 +98,6 @@ class Sensing:
         estimator.ready = True  # its reader (the controller) is matched: in-process, always
         estimator.pub = _Wire(self._on_estimate)
         self.read = state_reader(state_topic)
-        self.odom = Odometry()
         self.estimate: Odometry | None = None
 
     def _on_estimate(self, msg) -> None:
@@ -106,11 +106,10 @@ class Sensing:
     def step(self, t_ns: int, x: np.ndarray) -> np.ndarray | None:
         """The plant's state x at t_ns through the sensors and the estimator: the estimate the
         estimator publishes at t_ns, as the controller reads it (None: it publishes none then)."""
-        from ship_graph.messages import fill_odometry, ns_to_stamp
+        from ship_graph.cdr import OdometrySample
 
         self.estimate = None
-        self.odom.header.stamp = ns_to_stamp(t_ns)
-        self.sensors.on_odom(fill_odometry(self.odom, x))
+        self.sensors.on_odom(OdometrySample(t_ns, x))
         return None if self.estimate is None else self.read(self.estimate)
 
 
