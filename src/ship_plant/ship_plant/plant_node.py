@@ -22,7 +22,9 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -73,6 +75,11 @@ GRAPH_SETTLE_S = 0.2
 # back to the executor (PlantNode._take_inputs): longer than a flood's gap between messages,
 # short against a step.
 BURST_QUIET_S = 0.0005
+# How often (wall time) the lockstep looks at the graph for a foreign publisher of the plant's
+# odometry or /clock (or a second one of an input): at most this long after one appears, the run
+# stops (exit 8).  Each look is 2-4 graph counts of 2-3 us; looked at every wake of the wait and
+# after every step they were 5-8 % of the plant's time.
+GRAPH_LOOK_S = 0.01
 # Once a client sent two commands in a step: the quiet the plant waits for before each step,
 # and the most it waits (PlantNode._wait_for_trailing_commands).
 COMMAND_GRACE_S = 0.003
@@ -129,6 +136,7 @@ class InputChannel:
     last_rejection: str = ""  # why the latest rejected wrench was rejected
     rejected_by_reason: dict[str, int] = field(default_factory=dict)
     subscription: object = None
+    handler: Callable[[object], None] | None = None  # takes one message of subscription
     clipped: int = 0  # actuator commands beyond the actuator's bounds (applied clipped)
 
     @property
@@ -184,17 +192,21 @@ class PlantNode(Node):
         if p["control_input"] == "actuators":
             self._add_actuators(load_actuator_set(p["actuator_file"]), "control" in p["required_inputs"])
         self.required = [c for c in self.inputs.values() if c.required]
+        # the executor's hand-over of an input marks that the readers have something: only then
+        # does the lockstep's wait take from them itself (_step_inputs_ready)
+        self._input_heard = False
         for channel in self.inputs.values():
             if channel.kind == "wrench":
-                callback = lambda msg, c=channel: self._on_wrench(c, msg)  # noqa: E731
-                channel.subscription = self.create_subscription(
-                    WrenchStamped, channel.topic, callback, ALL_READER_QOS, raw=True
-                )
+                channel.handler = lambda msg, c=channel: self._on_wrench(c, msg)
+                msg_type, raw = WrenchStamped, True
             else:
-                callback = lambda msg, c=channel: self._on_command(c, msg)  # noqa: E731
-                channel.subscription = self.create_subscription(
-                    Float64, channel.topic, callback, ALL_READER_QOS
-                )
+                channel.handler = lambda msg, c=channel: self._on_command(c, msg)
+                msg_type, raw = Float64, False
+            channel.subscription = self.create_subscription(
+                msg_type, channel.topic, partial(self._heard, channel.handler), ALL_READER_QOS, raw=raw
+            )
+        self._graph_alarm = False  # _foreign_publishers saw what check_sole_publisher refuses
+        self._next_graph_look = 0.0  # wall time (monotonic) of the lockstep's next look at the graph
         self.odom_pub = self.create_publisher(Odometry, ODOM_TOPIC, WRITER_QOS)
         # reliable with history, so a recorder gets every one; best-effort subscribers still match
         self.clock_pub = self.create_publisher(Clock, "/clock", WRITER_QOS) if p["publish_clock"] else None
@@ -710,13 +722,10 @@ class PlantNode(Node):
             if self.finished():
                 break
             timeout = self.startup_timeout if self.step == 0 else self.input_timeout
-            # a foreign publisher ends the wait at once, not after input_timeout
-            spin_until(
-                executor,
-                lambda: self._take_inputs() or self._all_inputs_arrived() or self._foreign_publishers(),
-                timeout,
-            )
-            self.check_sole_publisher()
+            # a foreign publisher ends the wait within GRAPH_LOOK_S, not after input_timeout
+            spin_until(executor, self._step_inputs_ready, timeout)
+            if self._graph_alarm or self._graph_look_due():
+                self.check_sole_publisher()
             if SHUTDOWN.is_set():
                 break
             late = [c for c in self._awaited() if c.stamp_ns != self.awaited_ns]
@@ -767,6 +776,36 @@ class PlantNode(Node):
             poll_s=COMMAND_GRACE_S,
         )
 
+    def _heard(self, handler, msg) -> None:
+        self._input_heard = True
+        handler(msg)
+
+    def _step_inputs_ready(self) -> bool:
+        """The lockstep wait's condition: the step's inputs all arrived, or a foreign publisher
+        is on the graph (looked at every GRAPH_LOOK_S).
+
+        In a composed process the executor hands over the controller's and the disturbance
+        node's messages too, and this runs after each: taking from the plant's own readers
+        (2 takes) and asking the graph (2-4 counts) at every one of them cost a quarter of
+        that process's time (py-spy), so the readers are taken only once the executor handed
+        over an input of the plant's."""
+        if self._input_heard:
+            self._input_heard = False
+            self._take_inputs()
+        if self._all_inputs_arrived():
+            return True
+        if self._graph_look_due() and self._foreign_publishers():
+            self._graph_alarm = True
+            return True
+        return False
+
+    def _graph_look_due(self) -> bool:
+        now = time.monotonic()
+        if now < self._next_graph_look:
+            return False
+        self._next_graph_look = now + GRAPH_LOOK_S
+        return True
+
     def _take_inputs(self, limit_s: float = 0.05) -> bool:
         """Take what is queued in the input readers, each message handled as the executor would;
         False (the wait goes on).
@@ -790,7 +829,7 @@ class PlantNode(Node):
                     if message is None:
                         break
                     taken += 1
-                    sub.callback(message[0])
+                    channel.handler(message[0])
             now = time.monotonic()
             if taken:
                 quiet_until = now + BURST_QUIET_S
