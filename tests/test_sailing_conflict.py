@@ -7,9 +7,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message
+from std_msgs.msg import Float64MultiArray
 
 from ship_controller.controller_node import ControllerNode
-from ship_graph.cdr import OdometrySample
+from ship_graph.cdr import OdometrySample, parse_wrench_stamped
 from ship_graph.messages import NS_PER_S
 from ship_plant.dynamics import ShipModel, make_state
 from ship_plant.integration import rk4_step, state_to_eta
@@ -41,6 +43,11 @@ def make_node(ros_context, parameters: dict[str, object]) -> ControllerNode:
     return ControllerNode(context=ros_context, parameter_overrides=overrides)
 
 
+def _analysis(call) -> Float64MultiArray:
+    """A captured control/analysis message (the node publishes it serialized)."""
+    return deserialize_message(call[0][0], Float64MultiArray)
+
+
 def drive(node: ControllerNode, x0: np.ndarray, seconds: float):
     """The node against the nominal model, step by step, as the plant's lockstep would."""
     wrenches, warnings, diagnostics, errors = Captured(), Captured(), Captured(), Captured()
@@ -50,13 +57,10 @@ def drive(node: ControllerNode, x0: np.ndarray, seconds: float):
     x, states = np.array(x0, float), []
     for k in range(round(seconds * NS_PER_S) // DT_NS):
         node.on_odom(OdometrySample(k * DT_NS, x))
-        w = wrenches.calls[-1][0][0].wrench
-        tau = np.array([w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z])
+        tau = parse_wrench_stamped(wrenches.calls[-1][0][0]).values  # as the plant reads it
         states.append(x)
         x = rk4_step(model.state_derivative, x, tau, DT_NS / NS_PER_S)
-    taus = np.array(
-        [[c[0][0].wrench.force.x, c[0][0].wrench.force.y, c[0][0].wrench.force.z] for c in wrenches.calls]
-    )
+    taus = np.array([parse_wrench_stamped(c[0][0]).values[:3] for c in wrenches.calls])
     return np.array(states), taus, warnings, diagnostics, errors
 
 
@@ -90,9 +94,9 @@ def test_near_conflicting_constraints_give_a_bounded_force_a_warning_and_no_dive
     assert status[-1].level == status[-1].WARN and status[-1].hardware_id == "ship_controller"
     assert float(values["conditioning_min"]) < 1e-2 and float(values["residual_max"]) > 0.1
     assert int(values["damped_steps"]) == 100
-    labels = errors.calls[-1][0][0].layout.dim[0].label.split(",")
+    labels = _analysis(errors.calls[-1]).layout.dim[0].label.split(",")
     assert labels[-2:] == ["conditioning", "residual"]
-    data = errors.calls[-1][0][0].data
+    data = _analysis(errors.calls[-1]).data
     assert data[-2] < 1e-2 and data[-1] > 0.1
 
 
@@ -114,7 +118,7 @@ def test_a_path_group_adds_path_heading_and_speed_and_names_them(ros_context):
     finally:
         node.destroy_node()
     assert warnings.calls == []
-    labels = errors.calls[0][0][0].layout.dim[0].label.split(",")
+    labels = _analysis(errors.calls[0]).layout.dim[0].label.split(",")
     assert labels == [
         "stamp_s",
         *(

@@ -31,9 +31,9 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 
-from ship_graph.cdr import OdometrySample
+from ship_graph.cdr import Float64ArrayEncoder, OdometrySample, WrenchEncoder
 from ship_graph.lifecycle import run_node
-from ship_graph.messages import NS_PER_S, make_wrench, ns_to_stamp
+from ship_graph.messages import NS_PER_S, ns_to_stamp
 from ship_graph.odometry import OdometryAnswerer, declare_state_input
 from ship_graph.parameters import declare
 from ship_graph.topics import BODY_FRAME_ID, CONTROL_WRENCH_TOPIC, DEFAULT_NAMESPACE, WRITER_QOS
@@ -111,12 +111,11 @@ class BaselineControllerNode(Node):
             ]
         self.analysis_pub = self.create_publisher(Float64MultiArray, ANALYSIS_TOPIC, WRITER_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, WRITER_QOS)
-        self.analysis = Float64MultiArray()
-        self.analysis.layout.dim = [
-            MultiArrayDimension(
-                label=",".join(ANALYSIS_LABELS), size=len(ANALYSIS_LABELS), stride=len(ANALYSIS_LABELS)
-            )
-        ]
+        analysis = Float64MultiArray()
+        n = len(ANALYSIS_LABELS)
+        analysis.layout.dim = [MultiArrayDimension(label=",".join(ANALYSIS_LABELS), size=n, stride=n)]
+        self.analysis = Float64ArrayEncoder(analysis)
+        self.wrench = WrenchEncoder(self.body_frame_id)
         self._next_diagnostics_ns: int | None = None
         self.state_topic, self.control_period_ns = declare_state_input(d)
         self.odometry = OdometryAnswerer(self, self.on_odom, reply_pub, topic=self.state_topic)
@@ -181,10 +180,9 @@ class BaselineControllerNode(Node):
         if self.control_period_ns and sample.stamp_ns % self.control_period_ns:
             return  # between control instants: the plant holds the last command
         x = sample.state
-        stamp = sample.stamp
         t_ns = sample.stamp_ns
         tau = self.law.step(x, t_ns / NS_PER_S)
-        self.wrench_pub.publish(make_wrench(tau, stamp, self.body_frame_id))  # first: the plant waits for it
+        self.wrench_pub.publish(self.wrench.encode(t_ns, tau))  # first: the plant waits for it
         if self.actuation is not None:  # the demand is on control/wrench; the plant steps on the commands
             step = self.actuation.step(tau, x[7:])
             allocation = step.allocation
@@ -200,8 +198,7 @@ class BaselineControllerNode(Node):
         if self._next_diagnostics_ns is None or t_ns >= self._next_diagnostics_ns:
             self._publish_diagnostics(t_ns)
             self._next_diagnostics_ns = t_ns + self.diagnostics_period_ns
-        self.analysis.data = [t_ns / NS_PER_S, *np.asarray(tau, float).tolist()]
-        self.analysis_pub.publish(self.analysis)
+        self.analysis_pub.publish(self.analysis.encode([t_ns / NS_PER_S, *np.asarray(tau, float).tolist()]))
 
 
 def main() -> None:

@@ -27,9 +27,9 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 
-from ship_graph.cdr import OdometrySample
+from ship_graph.cdr import Float64ArrayEncoder, OdometrySample, WrenchEncoder
 from ship_graph.lifecycle import run_node
-from ship_graph.messages import NS_PER_S, make_wrench, ns_to_stamp
+from ship_graph.messages import NS_PER_S, ns_to_stamp
 from ship_graph.odometry import OdometryAnswerer, declare_state_input
 from ship_graph.parameters import declare, on_set_parameters
 from ship_graph.topics import BODY_FRAME_ID, CONTROL_WRENCH_TOPIC, DEFAULT_NAMESPACE, WRITER_QOS
@@ -183,10 +183,12 @@ class ControllerNode(Node):
         self._next_diagnostics_ns: int | None = None
         self._reset_worst()
         labels = analysis_labels(self.compiled.names)
-        self.analysis = Float64MultiArray()
-        self.analysis.layout.dim = [
+        analysis = Float64MultiArray()
+        analysis.layout.dim = [
             MultiArrayDimension(label=",".join(labels), size=len(labels), stride=len(labels))
         ]
+        self.analysis = Float64ArrayEncoder(analysis)
+        self.wrench = WrenchEncoder(self.body_frame_id)
         self.state_topic, self.control_period_ns = declare_state_input(d)
         self.odometry = OdometryAnswerer(self, self.on_odom, reply_pub, topic=self.state_topic)
         actuated = "off: the ideal 6-DOF force on control/wrench"
@@ -336,17 +338,16 @@ class ControllerNode(Node):
         self._worst_conditioning = min(self._worst_conditioning, out.conditioning)
         self._worst_residual = max(self._worst_residual, out.residual)
         self._damped_steps += int(out.damped)
-        stamp = sample.stamp
         t_ns = sample.stamp_ns
         if self._next_diagnostics_ns is None or t_ns >= self._next_diagnostics_ns:
             self._publish_diagnostics(t_ns)
             self._next_diagnostics_ns = t_ns + self.diagnostics_period_ns
         if self.actuation is None:
             # first: the plant steps on as soon as this arrives; the analysis while it integrates
-            self.wrench_pub.publish(make_wrench(out.total, stamp, self.body_frame_id))
+            self.wrench_pub.publish(self.wrench.encode(t_ns, out.total))
             self._publish_analysis(t, out)
             return
-        self.wrench_pub.publish(make_wrench(out.total, stamp, self.body_frame_id))  # the demand
+        self.wrench_pub.publish(self.wrench.encode(t_ns, out.total))  # the demand
         step = self.actuation.step(out.total, x[7:], out.constraints.A)
         if self.compensator is not None:  # no wind-up of Q^u for what the actuators cannot give
             self.compensator.condition_on_applied(step.expected - out.total)
@@ -368,7 +369,7 @@ class ControllerNode(Node):
 
     def _publish_analysis(self, t: float, out) -> None:
         """control/analysis: after what the plant waits for, so that it is off the lockstep's path."""
-        self.analysis.data = [
+        data = [
             t,
             *out.constraint_force.tolist(),
             *out.uncertainty_force.tolist(),
@@ -376,7 +377,7 @@ class ControllerNode(Node):
             out.conditioning,
             out.residual,
         ]
-        self.analysis_pub.publish(self.analysis)
+        self.analysis_pub.publish(self.analysis.encode(data))
 
 
 def main() -> None:

@@ -15,9 +15,9 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from ship_graph.cdr import OdometrySample
+from ship_graph.cdr import Float64ArrayEncoder, OdometrySample, WrenchEncoder
 from ship_graph.lifecycle import run_node
-from ship_graph.messages import NS_PER_S, make_wrench
+from ship_graph.messages import NS_PER_S
 from ship_graph.odometry import OdometryAnswerer
 from ship_graph.parameters import declare, on_set_parameters
 from ship_graph.topics import BODY_FRAME_ID, DEFAULT_NAMESPACE, DISTURBANCE_WRENCH_TOPIC, WRITER_QOS
@@ -83,9 +83,11 @@ class DisturbanceNode(Node):
         self.loads = EnvironmentLoads(vessel, conditions)
         self.pub = self.create_publisher(WrenchStamped, DISTURBANCE_WRENCH_TOPIC, WRITER_QOS)
         self.analysis_pub = self.create_publisher(Float64MultiArray, ANALYSIS_TOPIC, WRITER_QOS)
-        self.analysis = Float64MultiArray()
+        analysis = Float64MultiArray()
         n = len(ANALYSIS_LABELS)
-        self.analysis.layout.dim = [MultiArrayDimension(label=",".join(ANALYSIS_LABELS), size=n, stride=n)]
+        analysis.layout.dim = [MultiArrayDimension(label=",".join(ANALYSIS_LABELS), size=n, stride=n)]
+        self.analysis = Float64ArrayEncoder(analysis)
+        self.wrench = WrenchEncoder(self.body_frame_id)
         self.odometry = OdometryAnswerer(self, self.on_odom, self.pub)
         on_set_parameters(self, self._set_wind)
         self.get_logger().info(f"environment: {conditions}")
@@ -99,12 +101,9 @@ class DisturbanceNode(Node):
     def on_odom(self, sample: OdometrySample) -> None:
         t = sample.stamp_ns / NS_PER_S
         wind, wave = self.loads.wrench(sample.state, t)
-        self.pub.publish(
-            make_wrench(wind + wave, sample.stamp, self.body_frame_id)
-        )  # first: the plant waits on it
+        self.pub.publish(self.wrench.encode(sample.stamp_ns, wind + wave))  # first: the plant waits on it
         # the parts while the plant integrates (off the lockstep's path)
-        self.analysis.data = [t, *wind.tolist(), *wave.tolist()]
-        self.analysis_pub.publish(self.analysis)
+        self.analysis_pub.publish(self.analysis.encode([t, *wind.tolist(), *wave.tolist()]))
 
 
 def main() -> None:

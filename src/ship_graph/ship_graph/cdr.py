@@ -18,8 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from builtin_interfaces.msg import Time
+from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message, serialize_message
+from std_msgs.msg import Float64MultiArray
 
 from .messages import NS_PER_S, Array, ns_to_stamp, odometry_pose_twist, stamp_to_ns
 
@@ -52,6 +54,24 @@ class SerializedWrench:
     @property
     def stamp_ns(self) -> int:
         return self.sec * NS_PER_S + self.nanosec
+
+
+class WrenchEncoder:
+    """A client's geometry_msgs/WrenchStamped in frame_id serialized in place (make_wrench and
+    rclpy's serialization cost 17 + 10 us a step, this 3 us)."""
+
+    def __init__(self, frame_id: str) -> None:
+        template = WrenchStamped()
+        template.header.frame_id = frame_id
+        self._buffer = _little_endian(template)
+        self._values_at = _aligned(_after_string(self._buffer, 12, "<"), 8)
+
+    def encode(self, t_ns: int, tau: Array) -> bytes:
+        """Stamped t_ns (>= 0), force then torque tau (6)."""
+        b = self._buffer
+        struct.pack_into("<iI", b, 4, t_ns // NS_PER_S, t_ns % NS_PER_S)
+        struct.pack_into("<6d", b, self._values_at, *tau[:6])
+        return bytes(b)
 
 
 def parse_wrench_stamped(data: bytes) -> SerializedWrench | None:
@@ -119,14 +139,19 @@ def parse_odometry(data: bytes) -> tuple[int, Array, Array]:
     return sec * NS_PER_S + nanosec, floats[:_POSE], floats[_TWIST_AT : _TWIST_AT + 6]
 
 
+def _little_endian(template) -> bytearray:
+    data = bytearray(serialize_message(template))
+    if bytes(data[:4]) != _LITTLE_ENDIAN_HEADER:
+        raise ValueError("rclpy serialized the template other than little-endian XCDR1")
+    return data
+
+
 class OdometryEncoder:
     """The plant's odometry serialized in place: a template message's bytes (its frames and
     covariances) with the stamp, pose and twist of each step written into them."""
 
     def __init__(self, template: Odometry) -> None:
-        self._buffer = bytearray(serialize_message(template))
-        if bytes(self._buffer[:4]) != _LITTLE_ENDIAN_HEADER:
-            raise ValueError("rclpy serialized the template other than little-endian XCDR1")
+        self._buffer = _little_endian(template)
         self._pose_at = _odometry_floats_at(self._buffer, "<")
         self._twist_at = self._pose_at + 8 * _TWIST_AT
 
@@ -142,3 +167,23 @@ class OdometryEncoder:
 def encode_clock(t_ns: int) -> bytes:
     """A serialized rosgraph_msgs/Clock of t_ns (>= 0)."""
     return _LITTLE_ENDIAN_HEADER + struct.pack("<iI", t_ns // NS_PER_S, t_ns % NS_PER_S)
+
+
+class Float64ArrayEncoder:
+    """A std_msgs/Float64MultiArray of the template's layout with each call's data, serialized
+    without the message (an analysis message: setting .data and publishing cost 6 + 11 us for
+    40 values, this 3 us)."""
+
+    def __init__(self, template: Float64MultiArray) -> None:
+        empty = Float64MultiArray(layout=template.layout)
+        data = _little_endian(empty)
+        at = 8  # after the layout's dim count
+        for _ in range(struct.unpack_from("<I", data, 4)[0]):
+            at = _aligned(_after_string(data, at, "<"), 4) + 8  # label, size, stride
+        at = _aligned(at, 4) + 4  # data_offset
+        self._prefix = bytes(data[:at])  # then the data's count
+        self._pad = bytes(_aligned(at + 4, 8) - (at + 4))
+
+    def encode(self, values) -> bytes:
+        values = np.asarray(values, dtype="<f8")
+        return self._prefix + struct.pack("<I", values.size) + self._pad + values.tobytes()

@@ -10,8 +10,16 @@ from hypothesis import strategies as st
 from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from ship_graph.cdr import OdometryEncoder, encode_clock, parse_odometry, parse_wrench_stamped
+from ship_graph.cdr import (
+    Float64ArrayEncoder,
+    OdometryEncoder,
+    WrenchEncoder,
+    encode_clock,
+    parse_odometry,
+    parse_wrench_stamped,
+)
 from ship_graph.messages import (
     NS_PER_S,
     fill_odometry,
@@ -112,3 +120,30 @@ def test_a_truncated_odometry_is_refused_not_read_as_garbage():
 @given(st.integers(0, 2**31 * NS_PER_S - 1))
 def test_clock_encoded_in_place_is_rclpys_serialization(t_ns):
     assert encode_clock(t_ns) == serialize_message(Clock(clock=ns_to_stamp(t_ns)))
+
+
+@pytest.mark.parametrize("frame_id", FRAMES)
+def test_a_wrench_encoded_in_place_is_the_message_make_wrench_gives(frame_id):
+    encoder = WrenchEncoder(frame_id)
+    for t_ns, tau in (
+        (0, np.zeros(6)),
+        (2**31 * NS_PER_S - 1, np.array([1.5, -2.0, 1e300, -0.0, 3.0, -7.25])),
+    ):
+        want = make_wrench(tau, ns_to_stamp(t_ns), frame_id)
+        data = encoder.encode(t_ns, tau)
+        assert len(data) == len(serialize_message(want))
+        assert deserialize_message(data, WrenchStamped) == want
+        np.testing.assert_array_equal(parse_wrench_stamped(data).values, tau)
+
+
+@pytest.mark.parametrize("labels", [[], ["t"], ["a,b,c"], ["ab", "t,x"], ["é" * 3, "x" * 8, "y" * 5]])
+@pytest.mark.parametrize("n", [0, 1, 2, 13, 40])
+def test_a_float64_array_encoded_in_place_is_the_message_rclpy_serializes(labels, n):
+    template = Float64MultiArray()
+    template.layout.dim = [MultiArrayDimension(label=label, size=n, stride=n) for label in labels]
+    template.layout.data_offset = 3
+    values = np.linspace(-1e6, 1e6, n) + 0.125
+    want = Float64MultiArray(layout=template.layout, data=values.tolist())
+    data = Float64ArrayEncoder(template).encode(values.tolist())
+    assert len(data) == len(serialize_message(want))
+    assert deserialize_message(data, Float64MultiArray) == want
