@@ -86,11 +86,20 @@ def test_the_estimator_models_the_sensors_presets_unless_the_sample_sets_its_own
 
     sample = {"seed": 9, "parameters": {"sensors.gnss.preset": "sbas", "sensors.imu.preset": "tactical"}}
     o = sample_overrides(Base, sample, None)
-    assert o["estimator"] == {"gnss.preset": "sbas", "imu.preset": "tactical"}
-    assert o["sensors"]["seed"] == 9
+    assert o["estimator"] == {"seed": 9, "gnss.preset": "sbas", "imu.preset": "tactical"}
+    assert o["sensors"]["seed"] == 9  # the estimator's seed draws its start's error, if it has one
     sample["parameters"]["estimator.gnss.preset"] = "rtk"
     o = sample_overrides(Base, sample, None)
     assert o["estimator"]["gnss.preset"] == "rtk"
+
+
+def test_an_unknown_start_is_drawn_from_the_sample_seed_and_changes_the_run():
+    known = simulate(build_task(task(RTK, {}, 0.3, seed=5)))
+    error = {"estimator.initial_error.position": 1.0}
+    a, b = (simulate(build_task(task(RTK, error, 0.3, seed=5))) for _ in range(2))
+    c = simulate(build_task(task(RTK, error | {"estimator.seed": 6}, 0.3, seed=5)))  # its start alone
+    assert np.array_equal(a.states, b.states)
+    assert not np.array_equal(a.states, known.states) and not np.array_equal(a.states, c.states)
 
 
 def test_a_multi_rate_control_is_held_between_instants_and_changes_the_run():

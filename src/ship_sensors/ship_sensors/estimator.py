@@ -105,6 +105,16 @@ def initial_state(
     return FilterState(x, np.diag(diag), t_ns)
 
 
+def initial_position_error(seed: int, sigma: float) -> np.ndarray:
+    """An unknown start: the error (north, east, down) m of the filter's first position, each
+    horizontal axis normal with sigma, drawn from SeedSequence(seed) itself (the sensors' streams
+    are its children: ship_sensors.streams); zero, drawing nothing, when sigma is 0."""
+    if sigma == 0.0:
+        return np.zeros(3)
+    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
+    return np.array([*rng.normal(0.0, sigma, 2), 0.0])
+
+
 class Ekf:
     """The filter's equations on a FilterState (no buffering): predict and the updates.
 

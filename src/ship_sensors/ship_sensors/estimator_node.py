@@ -43,6 +43,7 @@ from .estimator import (
     Ekf,
     heading_event,
     imu_event,
+    initial_position_error,
     initial_state,
     noise_model,
     odometry_state,
@@ -121,6 +122,16 @@ class EstimatorNode(Node):
             d("initial_sigma.velocity", 0.5, "1 sigma of initial_velocity, m/s", 1e-6, 1e3),
             d("initial_sigma.angle", 0.1, "1 sigma of initial_pose's angles, rad", 1e-6, 10.0),
         )
+        error = d(
+            "initial_error.position",
+            0.0,
+            "1 sigma, m, per horizontal axis, of an error added to initial_pose's north and east, "
+            "drawn from seed: an unknown start (0: the filter starts at initial_pose)",
+            0.0,
+            1e6,
+        )
+        seed = d("seed", 1, "seed of initial_error's draw: same seed, same start", 0, 2**31 - 1)
+        pose = pose + np.concatenate([initial_position_error(seed, error), np.zeros(3)])
         window = d(
             "history",
             5.0,

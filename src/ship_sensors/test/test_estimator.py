@@ -15,6 +15,7 @@ from ship_sensors.estimator import (
     Ekf,
     heading_event,
     imu_event,
+    initial_position_error,
     initial_state,
     noise_model,
     rzyx,
@@ -173,3 +174,12 @@ def test_the_compiled_filter_is_the_numpy_filter():
         states.append(s)
     assert np.allclose(states[0].x, states[1].x, rtol=0, atol=1e-12)
     assert np.allclose(states[0].P, states[1].P, rtol=0, atol=1e-12)
+
+
+def test_an_unknown_start_is_drawn_from_the_seed_horizontal_and_none_at_zero():
+    a, b, c = (initial_position_error(s, 2.0) for s in (7, 7, 8))
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
+    assert a[2] == 0.0 and np.all(a[:2] != 0.0)  # north and east only
+    assert np.array_equal(initial_position_error(7, 0.0), np.zeros(3))
+    draws = np.array([initial_position_error(s, 2.0)[:2] for s in range(2000)])
+    assert abs(draws.std() - 2.0) < 0.1 and abs(draws.mean()) < 0.1

@@ -538,6 +538,8 @@ def sample_overrides(sweep_or_base: Scenario, sample: dict, duration: float | No
         overrides["disturbance"]["seed"] = int(sample["seed"])
     if "sensors" in overrides and "sensors.seed" not in sample["parameters"]:
         overrides["sensors"]["seed"] = int(sample["seed"])  # its own noise and jitter, as the sea's
+    if "estimator" in overrides and "estimator.seed" not in sample["parameters"]:
+        overrides["estimator"]["seed"] = int(sample["seed"])  # its start's error, if it has one
     if "sensors" in overrides and "estimator" in overrides:
         for name in ESTIMATOR_FOLLOWS_SENSORS:
             if name in overrides["sensors"] and f"estimator.{name}" not in sample["parameters"]:
