@@ -1,13 +1,21 @@
 """The tables of docs/sensors.md ("The sensing sweep") from a sensing sweep's rows.
 
     .venv/bin/python scripts/sensing_table.py DIR [--metric cross_track_error.late_max_abs]
+        [--rows PARAM[,PARAM...]] [--columns PARAM]
 
-DIR: the --out of `ship-sim sweep sweeps/sensing.yaml` (or sensing_los_pid.yaml, sensing_period.yaml).
-Printed, as markdown: one row per value of the first swept parameter that is not the control
-period (the GNSS grade), one column per control period; a cell is the range of the metric over
-everything else swept (IMU grade, latency, seeds) when no sample of it diverged, else how many
-diverged and when.  Then, if the sweep has sensors.gnss.latency, the metric by latency at the
-slowest control period where nothing diverged.
+DIR: the --out of `ship-sim sweep sweeps/sensing.yaml` (or sensing_los_pid.yaml, sensing_period.yaml,
+sensing_imu_latency*.yaml, sensing_start*.yaml).
+Printed, as markdown: one row per value of --rows (default: the first swept parameter that is not
+the control period, the GNSS grade; several, comma-separated: one row per combination), one column
+per value of --columns (default: the control period, else the last swept parameter); a cell is the
+range of the metric over everything else swept (IMU grade, latency, seeds) when no sample of it
+diverged, else how many diverged and when.  Then, if the columns are the control period and the sweep has
+sensors.gnss.latency, the metric by latency at the slowest control period where nothing diverged.
+Parameter names with or without their "param." prefix, e.g.
+    --rows controller.compensation.enabled,sensors.imu.latency        (sensing_imu_latency.yaml)
+    --rows sensors.imu.latency                                         (sensing_imu_latency_los_pid.yaml)
+    --rows sensors.gnss.preset,estimator.initial_sigma.position --columns estimator.initial_error.position
+                                                                       (sensing_start*.yaml)
 """
 
 from __future__ import annotations
@@ -33,17 +41,29 @@ def cell(rows: list[dict], metric: str) -> str:
     return text + (f", diverged {len(diverged)}/{len(rows)}" if diverged else "")
 
 
-def period_table(rows: list[dict], by: str, metric: str) -> tuple[list[str], list[float]]:
-    periods = sorted({r[PERIOD] for r in rows})
+def period_table(
+    rows: list[dict], by: list[str], metric: str, across: str = PERIOD
+) -> tuple[list[str], list]:
+    """One row per combination of the by parameters, one column per value of across; and the
+    values of across where no sample diverged."""
+    columns = list(dict.fromkeys(r[across] for r in rows))
+    if all(isinstance(c, (int, float)) for c in columns):
+        columns.sort()
     groups: dict[tuple, list[dict]] = defaultdict(list)
     for r in rows:
-        groups[(r[by], r[PERIOD])].append(r)
-    values = list(dict.fromkeys(r[by] for r in rows))
-    lines = [f"| {by.removeprefix('param.')} | " + " | ".join(f"{p:g} s" for p in periods) + " |"]
-    lines.append("| --- |" + " --- |" * len(periods))
+        groups[(tuple(r[b] for b in by), r[across])].append(r)
+    values = list(dict.fromkeys(tuple(r[b] for b in by) for r in rows))
+    unit = " s" if across == PERIOD else ""
+    head = ", ".join(b.removeprefix("param.") for b in by)
+    if across != PERIOD:
+        head += f" \\ {across.removeprefix('param.')}"
+    names = [f"{c:g}{unit}" if isinstance(c, float) else str(c) for c in columns]
+    lines = [f"| {head} | " + " | ".join(names) + " |"]
+    lines.append("| --- |" + " --- |" * len(columns))
     for v in values:
-        lines.append(f"| {v} | " + " | ".join(cell(groups[(v, p)], metric) for p in periods) + " |")
-    held = [p for p in periods if not any(r["diverged"] for r in rows if r[PERIOD] == p)]
+        cells = " | ".join(cell(groups[(v, c)], metric) for c in columns)
+        lines.append(f"| {', '.join(map(str, v))} | " + cells + " |")
+    held = [c for c in columns if not any(r["diverged"] for r in rows if r[across] == c)]
     return lines, held
 
 
@@ -70,14 +90,25 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("out", type=Path)
     parser.add_argument("--metric", default="cross_track_error.late_max_abs")
+    parser.add_argument("--rows", help="the row parameter(s), comma-separated (default: the first swept)")
+    parser.add_argument(
+        "--columns", default=PERIOD, help="the column parameter (default: the control period)"
+    )
     args = parser.parse_args()
     rows = read_rows(args.out)
     metric = f"metric.{args.metric}"
-    swept = [k for k in rows[0] if k.startswith("param.") and k != PERIOD]
-    by = swept[0] if swept else PERIOD
-    lines, held = period_table(rows, by, metric)
+    param = lambda name: name if name.startswith("param.") else f"param.{name}"  # noqa: E731
+    across = param(args.columns)
+    swept = [k for k in rows[0] if k.startswith("param.")]
+    if across not in rows[0]:  # e.g. the period, in a sweep that runs at its base's
+        across = swept[-1]
+    if args.rows:
+        by = [param(b) for b in args.rows.split(",")]
+    else:
+        by = [k for k in swept if k != across][:1] or [across]
+    lines, held = period_table(rows, by, metric, across)
     print("\n".join(lines))
-    if LATENCY in rows[0] and held:
+    if across == PERIOD and LATENCY in rows[0] and held:
         print(f"\nat {max(held):g} s, the maximum over the seeds:")
         print("\n".join(latency_table(rows, max(held), metric)))
     seeds = len({r["draw"] for r in rows})
