@@ -8,7 +8,7 @@
 # presets (a sample's sensors.gnss.preset / imu.preset is the estimator's too: docs/sweeps.md).
 # 3 x 2 x 2 x 3 = 36 grid points x 2 seeds = 72 samples of 30 s (a few minutes on 2 cores).
 # Wider: more seeds (samples: 10), a finer period grid (0.02 ... 0.1), GNSS latency 25 steps
-# (docs/sensors.md's run), IMU latency (sensors_imu_latency.yaml: Q^u diverges from 2 steps), jitter
+# (docs/sensors.md's run), IMU latency (sensing_imu_latency.yaml: Q^u diverges from 2 steps), jitter
 # (sensors.gnss.jitter: {integers: [0, 10]}), duration: 60.0 (the late window: its last 15 s).
 description: Q^c + Q^u on estimated state, by GNSS and IMU grade, GNSS latency and control period
 base: paper_path_sailing_compensated_rtk
