@@ -30,10 +30,13 @@ def state_from_odometry(msg: Odometry) -> Array:
     return state_from_pose_twist(*odometry_pose_twist(msg))
 
 
+_POSE_TO_STATE = [0, 1, 2, 6, 3, 4, 5]  # position, then the quaternion's w before x y z
+
+
 def state_from_pose_twist(pose: Array, twist: Array) -> Array:
     """The 13-state from an odometry's pose (position, quaternion x y z w: the message's order)
     and twist (linear, angular), in the plant's frames (NED, FRD) as they are."""
-    return np.array([*pose[:3], pose[6], *pose[3:6], *twist])
+    return np.concatenate((pose[_POSE_TO_STATE], twist))
 
 
 def odometry_pose_twist(msg: Odometry) -> tuple[Array, Array]:
@@ -144,8 +147,8 @@ def wrench_values_rejection(frame: str, values: Array, frame_id: str, max_abs: f
     """wrench_rejection of a wrench in frame with values."""
     if frame != frame_id:
         return f"frame_id '{frame}' is not '{frame_id}'"
+    if np.max(np.abs(values)) <= max_abs:  # False for a NaN too: one test on the accepting path
+        return None
     if not all(math.isfinite(v) for v in values):
         return "non-finite component (NaN or Inf)"
-    if np.max(np.abs(values)) > max_abs:
-        return f"component beyond max_abs_wrench = {max_abs:g}"
-    return None
+    return f"component beyond max_abs_wrench = {max_abs:g}"
