@@ -144,7 +144,9 @@ def _main(argv: list[str] | None) -> int:
     recover_p = sub.add_parser("recover", help="rebuild a bag left unfinished (killed, disk full)")
     recover_p.add_argument("bag", type=Path)
     recover_p.add_argument("--keep-original", action="store_true", help="keep the torn file as *.unfinished")
-    verbs = _plugin_verbs()
+    words = sys.argv[1:] if argv is None else argv
+    # a verb of this package's: the others' modules are not imported (0.19 s of every run's start)
+    verbs = {} if words and words[0] in sub.choices else _plugin_verbs()
     for verb in verbs.values():
         verb.add_parser(sub)
     args = parser.parse_args(argv)

@@ -99,3 +99,31 @@ def test_the_built_package_installs_scenarios_and_layout_under_share(tmp_path):
     scenarios = {f"scenarios/{name}.yaml" for name in packaged_scenarios()}
     assert scenarios and scenarios <= share
     assert {"foxglove/ship_sil_layout.json", "package.xml", "README.md"} <= share
+
+
+def _cli_in_a_fresh_python(argv: list[str]) -> tuple[str, bool]:
+    """ship-sim's main(argv) in a new interpreter: (its stdout, whether ship_sweep was imported)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import contextlib, io, sys\n"
+        "from ship_bringup.cli import main\n"
+        "out = io.StringIO()\n"
+        "with contextlib.redirect_stdout(out), contextlib.suppress(SystemExit):\n"
+        f"    main({argv!r})\n"
+        "print(out.getvalue()); print('ship_sweep' in sys.modules)\n"
+    )
+    lines = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True
+    ).stdout.splitlines()
+    return "\n".join(lines[:-1]), lines[-1] == "True"
+
+
+def test_a_verb_of_the_bringup_does_not_import_the_plugin_verbs_and_help_lists_them():
+    out, imported = _cli_in_a_fresh_python(["list"])
+    assert "paper_nominal" in out
+    assert not imported  # the sweep and benchmark verbs cost 0.19 s of every run's start
+    out, imported = _cli_in_a_fresh_python(["--help"])
+    assert "benchmark" in out and "sweep" in out
+    assert imported
