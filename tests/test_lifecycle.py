@@ -113,6 +113,13 @@ def test_signal_to_the_runner_stops_every_node_and_closes_the_bag(tmp_path, sig)
     assert stopped_in < GONE_WITHIN_S, stopped_in
     counts = check_bag(out)
     assert abs(counts["/ship/control/wrench"] - counts["/ship/odom"]) <= 1  # the plant stopped first
+    # the simulated time said is the plant's at its stop (its last /diagnostics), not up to a
+    # simulated second before it
+    said = float(re.search(r"at simulated t = ([0-9.]+) s", output).group(1))
+    stopped = float(
+        re.search(r"stopped at t = ([0-9.]+) s", (out / "logs" / "plant.log").read_text()).group(1)
+    )
+    assert said == pytest.approx(stopped, abs=0.006), (output, stopped)
 
 
 def test_runner_killed_takes_every_node_with_it_and_the_bag_is_closed(tmp_path):
@@ -149,13 +156,16 @@ def _signal_plant_at(sim_time: float, sig=signal.SIGTERM):
 
 
 def test_plant_stopped_early_fails_the_run_with_its_reason_and_time(tmp_path):
-    result = run(load_scenario(SCENARIO), tmp_path / "run", duration=40.0, on_started=_signal_plant_at(3.0))
+    result = run(load_scenario(SCENARIO), tmp_path / "run", duration=40.0, on_started=_signal_plant_at(3.5))
     assert not result.ok
     assert result.exit_codes["plant"] == 5, result.failures  # ship_graph.lifecycle.PLANT_EXIT_REASONS
     why = result.failures["plant"]
     assert "interrupted" in why and "of 40 s" in why, why
     t = float(re.search(r"simulated t = ([0-9.]+) s", why).group(1))
-    assert 3.0 <= t < 4.0, why  # the /clock the runner heard last
+    # the time the plant stopped at, from its last /diagnostics (not the one a simulated second before)
+    plant_log = (tmp_path / "run" / "logs" / "plant.log").read_text()
+    stopped = float(re.search(r"stopped at t = ([0-9.]+) s", plant_log).group(1))
+    assert 3.5 <= stopped < 4.0 and t == pytest.approx(stopped, abs=0.006), (why, stopped)
     assert set(result.failures) == {"plant"}  # the others were stopped cleanly
     check_bag(tmp_path / "run")
 

@@ -68,6 +68,10 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 # (SIGINT, SIGTERM) timeouts of stop(): the recorder drains its queue (up to 10 s) and closes the
 # bag before it exits; SIGKILL would leave the bag unfinished.
 STOP_TIMEOUTS = {"recorder": (30.0, 10.0)}
+# How long the runner waits, once the plant is stopped, for its last /diagnostics (the simulated
+# time it stopped at); a plant killed with SIGKILL sends none (then the one before, at most a
+# simulated second earlier, is what the run's result says).
+FINAL_DIAGNOSTICS_S = 0.5
 PLANT_INTERRUPTED = (
     5  # ship_graph.lifecycle.PLANT_EXIT_REASONS: the plant stopped by a signal (by the runner here)
 )
@@ -196,17 +200,20 @@ def run(
         finally:
             result.interrupted = stop.received  # a signal from here on does not change the course
             ended_by_themselves = {name for name, p in processes.items() if p.poll() is not None}
-            if monitor is not None:
-                with contextlib.suppress(Exception):
-                    monitor.poll(0.05)  # the final /diagnostics of a plant that just exited
-                result.sim_time = monitor.sim_time
-                result.real_time_factor = monitor.close()
             # The plant first, then its clients together; the recorder last: it takes its queue
             # before closing.  A process is stopped with the group of the first node it runs.
             for group in STOP_GROUPS:
                 members = [p for p in processes.values() if p.nodes[0] in group]
                 timeouts = max((STOP_TIMEOUTS.get(n, ()) for p in members for n in p.nodes), default=())
                 stop_all(members, *timeouts)
+                if monitor is not None and "plant" in group:
+                    # the plant's last /diagnostics, sent as it exits, has the simulated time it
+                    # stopped at: the ones before are a simulated second apart
+                    with contextlib.suppress(Exception):
+                        monitor.poll_until_final(FINAL_DIAGNOSTICS_S if members else 0.0)
+                    result.sim_time = monitor.sim_time
+                    result.real_time_factor = monitor.close()
+                    monitor = None
             for p in processes.values():
                 codes = _member_codes(p)
                 for name in p.nodes:
@@ -714,6 +721,7 @@ class ProgressMonitor:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.sim_time = 0.0
+        self.final = False  # the plant's last /diagnostics (exit_code among its values) came
         self.last_wall = 0.0  # monotonic time the latest plant's /diagnostics arrived
         self.first: tuple[float, float] | None = None  # (wall, sim) at the first of them
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -724,6 +732,7 @@ class ProgressMonitor:
         if not any(s.hardware_id == "ship_plant" for s in msg.status):
             return  # another node's diagnostics
         self.sim_time = max(self.sim_time, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+        self.final = self.final or any(v.key == "exit_code" for s in msg.status for v in s.values)
         self.last_wall = time.monotonic()
         if self.first is None:
             self.first = (self.last_wall, self.sim_time)
@@ -734,6 +743,12 @@ class ProgressMonitor:
         if self.first is None or self.last_wall - self.first[0] < 1e-3:
             return None
         return (self.sim_time - self.first[1]) / (self.last_wall - self.first[0])
+
+    def poll_until_final(self, timeout: float) -> None:
+        """Spin until the plant's last /diagnostics (the one with its exit code) or timeout."""
+        end = time.monotonic() + timeout
+        while not self.final and time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=max(0.0, min(0.05, end - time.monotonic())))
 
     def poll(self, timeout: float) -> None:
         end = time.monotonic() + timeout
