@@ -46,7 +46,14 @@ def test_the_plant_holds_the_control_between_control_instants(ros_context, start
     assert len(states) == 101
     diagnostics = client.last_diagnostics()
     assert diagnostics["control_accepted"] == str(100 // EVERY)  # t = 0, 0.05, ..., 0.95
-    assert diagnostics["control_rejected_instant"] == str(100 - 100 // EVERY)
+    # every control between instants is refused: as not a control instant when it comes in its
+    # own step; by its stamp when, under load, it comes after the step had its disturbance and
+    # the plant went on to a control instant; the last one may come after the run's end
+    refused = int(diagnostics.get("control_rejected_instant", 0)) + int(
+        diagnostics.get("control_rejected_stamp", 0)
+    )
+    assert 100 - 100 // EVERY - 1 <= refused <= 100 - 100 // EVERY, diagnostics
+    assert diagnostics["control_rejected"] == str(refused), diagnostics
     assert diagnostics["control_missing"] == "0"
     model = ShipModel(load_vessel())
     x = states[0]

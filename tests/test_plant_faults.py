@@ -133,7 +133,8 @@ def test_second_wrench_for_a_step_is_a_counted_duplicate(start_node, client_fact
     plant = start_node("plant", plant_params(duration=1.0))
     assert run_to_end(client, plant) == 0
     _, values = final_status(client)
-    assert values["control_duplicates"] == "20" and values["control_accepted"] == "20"
+    # the last step's second wrench may come after the plant ended (it waits for no step 20)
+    assert values["control_duplicates"] in ("19", "20") and values["control_accepted"] == "20", values
     assert client.states()[-1, 7] > 0.1  # the first (forward) one was applied every step
     assert "the first one is applied" in plant.last_lines(100)
 
