@@ -42,6 +42,13 @@ def _aligned(at: int, size: int) -> int:
     return _HEADER + ((at - _HEADER + size - 1) & ~(size - 1))
 
 
+def _little_endian(template) -> bytearray:
+    data = bytearray(serialize_message(template))
+    if bytes(data[:4]) != _LITTLE_ENDIAN_HEADER:
+        raise ValueError("rclpy serialized the template other than little-endian XCDR1")
+    return data
+
+
 @dataclass(frozen=True)
 class SerializedWrench:
     """What the plant reads of a serialized geometry_msgs/WrenchStamped (parse_wrench_stamped)."""
@@ -137,13 +144,6 @@ def parse_odometry(data: bytes) -> tuple[int, Array, Array]:
         return stamp_to_ns(msg.header.stamp), *odometry_pose_twist(msg)
     floats = floats.astype(float)
     return sec * NS_PER_S + nanosec, floats[:_POSE], floats[_TWIST_AT : _TWIST_AT + 6]
-
-
-def _little_endian(template) -> bytearray:
-    data = bytearray(serialize_message(template))
-    if bytes(data[:4]) != _LITTLE_ENDIAN_HEADER:
-        raise ValueError("rclpy serialized the template other than little-endian XCDR1")
-    return data
 
 
 class OdometryEncoder:

@@ -97,19 +97,18 @@ def state_from_enu_pose_twist(pose: Array, twist: Array) -> Array:
     )
 
 
-def state_reader(topic: str):
-    """The function a controller reads its state_topic's messages with: the plant's odom as it is
-    (NED/FRD, bit for bit), odometry/filtered from REP-103 frames."""
-    from .topics import FILTERED_ODOM_TOPIC
-
-    return state_from_enu_odometry if topic == FILTERED_ODOM_TOPIC else state_from_odometry
-
-
 def pose_twist_reader(topic: str):
-    """state_reader's conversion of the pose and twist arrays (a serialized odometry read in place)."""
+    """The conversion a controller reads its state_topic's pose and twist with: the plant's odom
+    as it is (NED/FRD, bit for bit), odometry/filtered from REP-103 frames."""
     from .topics import FILTERED_ODOM_TOPIC
 
     return state_from_enu_pose_twist if topic == FILTERED_ODOM_TOPIC else state_from_pose_twist
+
+
+def state_reader(topic: str):
+    """pose_twist_reader's conversion of an Odometry message (the sweep engine's, in-process)."""
+    from_arrays = pose_twist_reader(topic)
+    return lambda msg: from_arrays(*odometry_pose_twist(msg))
 
 
 def fill_odometry(msg: Odometry, x: Array) -> Odometry:

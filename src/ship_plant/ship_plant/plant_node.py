@@ -806,9 +806,8 @@ class PlantNode(Node):
         self._next_graph_look = now + GRAPH_LOOK_S
         return True
 
-    def _take_inputs(self, limit_s: float = 0.05) -> bool:
-        """Take what is queued in the input readers, each message handled as the executor would;
-        False (the wait goes on).
+    def _take_inputs(self, limit_s: float = 0.05) -> None:
+        """Take what is queued in the input readers, each message handled as the executor would.
 
         The executor hands over one message per spin_once, and its round costs about 250 us,
         ten times the plant's handling of a wrench it refuses: a flood of 12,000 wrenches
@@ -835,7 +834,6 @@ class PlantNode(Node):
                 quiet_until = now + BURST_QUIET_S
             elif quiet_until is None or now >= quiet_until:
                 break
-        return False
 
     def _all_inputs_arrived(self) -> bool:
         return all(c.stamp_ns == self.awaited_ns for c in self._awaited())
