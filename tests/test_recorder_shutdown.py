@@ -1,9 +1,10 @@
-"""The recorder's shut-down waits for the publishers it records, not for itself.
+"""The recorder's shut-down waits for the run's publishers it records, not for itself or strangers.
 
-At the end of a run the recorder keeps taking while a recorded topic still has a publisher
-(finish: at most publishers_gone_s, 2 s).  It records /parameter_events, which it publishes
-too (every rclpy node does), so its own writer, matched with its own reader, kept every
-run's recorder waiting the whole 2 s before it closed the bag.
+At the end of a run the recorder keeps taking while a node of the run still publishes a
+recorded topic (finish: at most publishers_gone_s, 2 s).  It records /parameter_events,
+which every rclpy node publishes: counted by matched writers, its own writer there kept
+every run's recorder waiting the whole 2 s before it closed the bag, and so did any other
+node on the domain (a user's listener added 2.0 s to the end of each run, measured).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from ship_graph.lifecycle import spin_until
 from ship_recorder.recorder_node import PARAMETER_EVENTS, RecorderNode, _publishers_matched
 
 
-def test_the_recorders_own_parameter_events_writer_does_not_hold_its_shut_down(ros_context, tmp_path):
+def test_only_the_runs_own_nodes_hold_the_recorders_shut_down(ros_context, tmp_path):
     import rclpy
 
     recorder = RecorderNode(
@@ -29,11 +30,15 @@ def test_the_recorders_own_parameter_events_writer_does_not_hold_its_shut_down(r
         # its own writer matched with its own reader: DDS matches within a participant
         assert spin_until(executor, lambda: events.get_publisher_count() == 1, 10.0)
         assert not _publishers_matched(recorder)
-        other = rclpy.create_node("another_node", context=ros_context)  # it publishes /parameter_events
+        stranger = rclpy.create_node("listener", context=ros_context)  # publishes /parameter_events
         assert spin_until(executor, lambda: events.get_publisher_count() == 2, 10.0)
-        assert _publishers_matched(recorder)  # another node's writer: wait for it to leave
-        other.destroy_node()
+        assert not _publishers_matched(recorder)  # not a node of the run: not waited for
+        # a client of the run (the recorder's default clients: controller, disturbance)
+        client = rclpy.create_node("controller", namespace=recorder.get_namespace(), context=ros_context)
+        assert spin_until(executor, lambda: _publishers_matched(recorder), 10.0)
+        client.destroy_node()
         assert spin_until(executor, lambda: not _publishers_matched(recorder), 10.0)
+        stranger.destroy_node()
     finally:
         executor.shutdown(timeout_sec=1.0)
         recorder.destroy_node()

@@ -33,7 +33,6 @@ import math
 import signal
 import sqlite3
 import time
-from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -247,6 +246,7 @@ class RecorderNode(Node):
         live_host = d("live_host", "127.0.0.1", "the live view's address (127.0.0.1: this machine only)")
         if not output:
             raise ValueError("parameter 'output_dir': must name the bag folder to write")
+        self.run_nodes = ("plant", *clients)  # whose publishers the shutdown waits for (finish)
         unknown = set(clients) - set(PUBLISHED_BY) - {"plant"}
         if unknown:
             raise ValueError(f"parameter 'clients': unknown node(s) {sorted(unknown)}")
@@ -612,13 +612,18 @@ def finish(node: RecorderNode, executor=None, publishers_gone_s: float = PUBLISH
 
 
 def _publishers_matched(node: RecorderNode) -> bool:
-    """A recorded topic still has a publisher other than the recorder itself (its own
-    /parameter_events writer is matched with its reader there: counted, it kept every run's
-    recorder waiting the whole publishers_gone_s, 2 s, before it closed the bag)."""
-    own = Counter(p.topic_name for p in node.publishers)
+    """A node of the run (the plant or a client) still publishes a recorded topic.
+
+    Asked of the graph by node, not by the count of matched writers: every ROS node
+    publishes /parameter_events, so counted, the recorder's own writer there, and any other
+    node on the domain (a user's listener, a viewer), kept the recorder waiting the whole
+    publishers_gone_s, 2 s, at the end of every run before it closed the bag."""
+    run_nodes = {(node.get_namespace(), name) for name in node.run_nodes}
     return any(
-        t.subscription is not None and t.subscription.get_publisher_count() > own[t.name]
+        (info.node_namespace, info.node_name) in run_nodes
         for t in node.topics.values()
+        if t.subscription is not None
+        for info in node.get_publishers_info_by_topic(t.name)
     )
 
 
