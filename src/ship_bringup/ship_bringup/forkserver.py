@@ -4,8 +4,9 @@ A node process spends about 0.7 s of CPU before it builds its node: Python, nump
 (0.37 s alone), rclpy, scipy.linalg (numba's BLAS check), the kernels loaded from their
 cache.  Four of them on two cores put the first /clock 2.5 s after `ship-sim run`.  The
 fork server pays the imports once, while the runner checks the scenario, and then forks
-each node process from itself: the child starts with every module imported, loads its own
-kernels from their cache and builds its node (docs/performance.md, "The graph's speed").
+each node process from itself: the child starts with every module imported, numba's target
+and the messages' type support ready (preload), loads its own kernels from their cache and
+builds its node (docs/performance.md, "The graph's speed").
 
 The server is a process of its own, started clean (no rclpy context, no DDS participant,
 no thread: forking is safe).  Each node process is forked twice (server -> intermediate ->
@@ -179,16 +180,30 @@ def fork_server_wanted() -> bool:
 
 
 def preload() -> None:
-    """Import every node, and what numba imports when a process loads its first kernel.
+    """Import every node; then do once what each node process would do before its first
+    kernel and its first publisher.
 
+    - numba fills its CPU target's registries before a process's first kernel
+      (ship_plant.jit.prepare_numba): 0.25-0.35 s of CPU in each of the plant, controller
+      and disturbance node, 0.13-0.20 s once here.
+    - rclpy loads a message type's C type support on its first publisher or subscription
+      (rosidl_generator_py, lark, one shared library per package): 0.03-0.05 s a node.
     The kernels themselves each node loads from their cache after the fork, only its own and
     in parallel with the others (measured: loading all of them here, 0.35 s, made the start
     slower by 0.1-0.5 s).
     """
     import importlib
 
-    for module in (*PRELOADED, "numba.np.arraymath"):  # numba.np.arraymath: scipy.linalg, 0.14 s
+    for module in PRELOADED:
         importlib.import_module(module)
+    from ship_plant.jit import prepare_numba
+
+    prepare_numba()  # imports numba.np.arraymath and with it scipy.linalg (numba's LAPACK)
+    for name, module in list(sys.modules.items()):
+        if name.endswith(".msg") or name.endswith(".srv"):  # the interfaces the nodes imported
+            for value in vars(module).values():
+                if isinstance(value, type) and hasattr(value, "__import_type_support__"):
+                    value.__import_type_support__()
 
 
 def _become_node(request: dict, runner_pid: int) -> None:

@@ -76,3 +76,14 @@ def cache_index_files() -> list[str]:
     that lists a function's cached machine code): where they all exist, a node process built
     the same way loads its kernels instead of compiling them (ship_bringup.validate)."""
     return sorted({d._cache._cache_file._index_path for d in KERNELS if d.signatures})
+
+
+def prepare_numba() -> None:
+    """Do now what numba does before a process's first kernel, compiled or loaded: fill its
+    CPU target's typing and lowering registries (importing most of numba.np and
+    numba.cpython).  Measured: 0.25-0.35 s of CPU in each node process that loads kernels;
+    the fork server (ship_bringup.forkserver) pays it once, 0.13-0.20 s, for all of them."""
+    from numba.core.registry import cpu_target
+
+    cpu_target.typing_context.refresh()
+    cpu_target.target_context.refresh()
