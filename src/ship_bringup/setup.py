@@ -28,7 +28,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "ship-sim = ship_bringup.cli:main",
+            "ship-sim = ship_bringup.cli:console_main",
         ]
     },
 )

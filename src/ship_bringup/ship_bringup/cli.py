@@ -21,9 +21,11 @@ written); 128 + N stopped by signal N (SIGINT 130, SIGTERM 143, SIGHUP 129).
 from __future__ import annotations
 
 import argparse
+import atexit
 import os
 import signal
 import sys
+import threading
 from pathlib import Path
 
 from .plan import default_out_dir
@@ -66,9 +68,38 @@ def main(argv: list[str] | None = None) -> int:
             signal.signal(signum, handler)
 
 
+def console_main() -> None:
+    """The ship-sim command (setup.py's entry point): main()'s exit code, without the
+    interpreter's own teardown (ship_graph.teardown.exit_now, as every node ends): after a
+    run it took 0.3-0.7 s here (numba's, LLVM's and Fast DDS's finalisers), with every node
+    already ended and the bag closed.  What a normal exit would still do is done first:
+    threads that are not daemons are joined, atexit's handlers run (a sweep's Dask cluster
+    closes in one)."""
+    from ship_graph.teardown import exit_now
+
+    code = main()
+    for thread in threading.enumerate():
+        if thread is not threading.current_thread() and not thread.daemon:
+            thread.join()
+    atexit._run_exitfuncs()
+    exit_now(code)
+
+
+class _VersionAction(argparse.Action):
+    """--version: the versions are looked up when asked for (importlib.metadata: 0.03-0.06 s of
+    every start otherwise)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        print(f"ship-sim {_version()}")  # on stdout, as argparse's own "version" action
+        parser.exit()
+
+
 def _main(argv: list[str] | None) -> int:
     parser = argparse.ArgumentParser(prog="ship-sim", description="ship SIL simulation over ROS 2")
-    parser.add_argument("--version", action="version", version=f"ship-sim {_version()}")
+    parser.add_argument("--version", action=_VersionAction, help="show the versions and exit")
     sub = parser.add_subparsers(dest="command", required=True)
     run_p = sub.add_parser("run", help="run a scenario (a file, or a packaged scenario's name)")
     run_p.add_argument("scenario")
@@ -432,4 +463,4 @@ def _analyze(bag: Path, out: Path) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    console_main()
