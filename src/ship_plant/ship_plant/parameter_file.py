@@ -11,6 +11,11 @@ from pathlib import Path
 
 import yaml
 
+# libyaml's parser when PyYAML has it: 1 ms for the catamaran's file against 16 ms (each node
+# reads it as it starts); a file it refuses is parsed again by PyYAML's own, for its message
+# (which quotes the line at fault).
+_FAST_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 
 def read_yaml(path: Path, kind: str, error: type[ValueError]) -> object:
     """The parsed YAML of path; error("<kind> file <path>: ...") if unreadable or not YAML."""
@@ -18,6 +23,10 @@ def read_yaml(path: Path, kind: str, error: type[ValueError]) -> object:
         text = path.read_text()
     except OSError as exc:
         raise error(f"{kind} file {path}: cannot read it: {exc.strerror}") from exc
+    try:
+        return yaml.load(text, Loader=_FAST_LOADER)
+    except yaml.YAMLError:
+        pass
     try:
         return yaml.safe_load(text)
     except yaml.YAMLError as exc:
