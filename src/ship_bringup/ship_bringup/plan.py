@@ -77,6 +77,11 @@ def node_overrides(
                 recorder["actuator_file"] = str(plant["actuator_file"])
     # The plant waits for the recorder (it hears odom, answers nothing) as for its clients.
     overrides["plant"]["observers"] = int("recorder" in scenario.nodes)
+    # Every client is a packaged node, which waits for its wrench writer's match itself: the
+    # plant's settle before step 0 (graph_settle, for any other client: docs/graph.md) would
+    # be 0.2 s of nothing.  The runner keeps it for a program of yours (--node) or a --remote role.
+    if "graph_settle" not in scenario.parameters.get("plant", {}):
+        overrides["plant"]["graph_settle"] = 0.0
     _chain_overrides(scenario, overrides)
     return overrides
 

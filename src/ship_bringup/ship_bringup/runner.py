@@ -123,6 +123,8 @@ def run(
     overrides = {node.name: dict(node.overrides) for node in plan}
     for node, values in (extra_overrides or {}).items():
         overrides[node].update(values)
+    if programs or remote:  # a client not of this package: the plant settles before step 0 (plan)
+        overrides["plant"].pop("graph_settle", None)
 
     start = time.monotonic()
     # the runner's own participant (progress, /clock) discovers as fast as the nodes

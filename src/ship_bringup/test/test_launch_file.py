@@ -165,3 +165,31 @@ def test_the_runner_starts_each_node_with_the_plans_arguments(tmp_path, monkeypa
             "overrides": planned.overrides,
             "module": planned.module,
         }
+
+
+def test_the_plant_settles_before_step_0_only_for_a_client_not_of_the_package(tmp_path, monkeypatch):
+    # graph_settle: the packaged clients wait for their writer's match themselves (0 s in the plan);
+    # a program of yours may not, and the plant waits its default 0.2 s for it
+    import ship_bringup.runner as runner
+
+    def plant_overrides(scenario) -> dict:
+        return next(p for p in graph_plan(scenario, tmp_path / "plan") if p.name == "plant").overrides
+
+    scenario = load_scenario("paper_uncertain_compensated")
+    assert plant_overrides(scenario)["graph_settle"] == 0.0
+    scenario.parameters["plant"]["graph_settle"] = 0.5  # the scenario's own value is kept
+    assert "graph_settle" not in plant_overrides(scenario)
+    del scenario.parameters["plant"]["graph_settle"]
+
+    started: dict[str, dict] = {}
+    real_start = NodeProcess.start.__func__
+
+    def start(cls, name, params_file, domain_id, log_dir, namespace="/ship", overrides=None, **kwargs):
+        started[name] = dict(overrides or {})
+        return real_start(cls, name, params_file, domain_id, log_dir, namespace, overrides, **kwargs)
+
+    monkeypatch.setattr(NodeProcess, "start", classmethod(start))
+    example = Path(__file__).resolve().parents[3] / "examples" / "byo_controller.py"
+    result = runner.run(scenario, tmp_path / "run", duration=0.2, programs={"controller": [str(example)]})
+    assert result.ok, result.failures
+    assert "graph_settle" not in started["plant"]

@@ -66,11 +66,6 @@ CONTROL_INPUTS = ("wrench", "actuators")
 ACTUATOR_STATE_TOPIC = "actuators/delivered"
 ACTUATOR_WRENCH_TOPIC = "actuators/wrench"
 TIMEOUT_POLICIES = ("hold", "zero", "stop")
-# Wall time the plant waits, once it sees every client matched, before step 0: a DDS
-# reader and writer match independently, and a client's wrench writer may learn of the
-# plant's reader a moment after the plant learnt of it.  The project's own clients wait
-# for that match themselves; this covers any other ROS 2 client.
-GRAPH_SETTLE_S = 0.2
 # How long the plant's wait polls its input readers after taking a message before it hands
 # back to the executor (PlantNode._take_inputs): longer than a flood's gap between messages,
 # short against a step.
@@ -157,6 +152,7 @@ class PlantNode(Node):
         self.mode = p["time_mode"]
         self.input_timeout = p["input_timeout"]
         self.startup_timeout = p["startup_timeout"]
+        self.graph_settle = p["graph_settle"]
         self.timeout_policy = p["timeout_policy"]
         self.staleness_limit = p["staleness_limit"]
         self.max_abs_wrench = p["max_abs_wrench"]
@@ -257,6 +253,19 @@ class PlantNode(Node):
             ),
             "startup_timeout": d(
                 "startup_timeout", 30.0, "wall time to wait for the graph to connect, s", 0.0, 3600.0
+            ),
+            # a DDS reader and writer match independently: a client's wrench writer may learn
+            # of the plant's reader a moment after the plant learnt of the writer, and what it
+            # publishes before is lost to the plant's volatile reader.  The project's own
+            # clients wait for that match themselves (ship_graph.odometry.OdometryAnswerer), so
+            # ship-sim run sets 0 when every client is one of them; the default covers any
+            # other ROS 2 client.
+            "graph_settle": d(
+                "graph_settle",
+                0.2,
+                "lockstep: wall time waited, once every client is matched, before step 0, s",
+                0.0,
+                60.0,
             ),
             "timeout_policy": d(
                 "timeout_policy",
@@ -701,9 +710,10 @@ class PlantNode(Node):
             executor, lambda: self._foreign_publishers() or not unconnected(), self.startup_timeout
         ):
             self.check_sole_publisher()  # a second plant on this domain is refused before step 0
-            settle = time.monotonic() + GRAPH_SETTLE_S
-            spin_until(executor, lambda: time.monotonic() >= settle, GRAPH_SETTLE_S + 1.0)
-            self.check_sole_publisher()  # a second plant on this domain is refused before step 0
+            if self.graph_settle > 0:
+                settle = time.monotonic() + self.graph_settle
+                spin_until(executor, lambda: time.monotonic() >= settle, self.graph_settle + 1.0)
+                self.check_sole_publisher()
             return not SHUTDOWN.is_set()
         if SHUTDOWN.is_set():
             self.get_logger().info("shut down while waiting for the graph to connect")
