@@ -14,6 +14,9 @@ $(STAMP): requirements.txt $(wildcard src/*/setup.py)
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
 	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps $(addprefix -e ,$(PACKAGES))
+	@# editable installs get no bytecode from pip, and where PYTHONDONTWRITEBYTECODE is set (this
+	@# machine, many CI images) every process compiled the packages again: 0.1-0.2 s of each start
+	$(PY) -m compileall -q -j 0 $(PACKAGES) >/dev/null
 	$(PY) scripts/compile_kernels.py
 	touch $@
 
