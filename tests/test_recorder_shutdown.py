@@ -1,14 +1,15 @@
 """The recorder's shut-down waits for the run's publishers it records, not for itself or strangers.
 
-At the end of a run the recorder keeps taking while a node of the run still publishes a
-recorded topic (finish: at most publishers_gone_s, 2 s).  It records /parameter_events,
-which every rclpy node publishes: counted by matched writers, its own writer there kept
-every run's recorder waiting the whole 2 s before it closed the bag, and so did any other
-node on the domain (a user's listener added 2.0 s to the end of each run, measured).
+At the end of a run the recorder keeps taking while a recorded topic still has a publisher
+(finish: at most publishers_gone_s, 2 s).  It records /parameter_events, which every rclpy
+node publishes: counted there, its own writer kept every run's recorder waiting the whole
+2 s before it closed the bag, and so did any other node on the domain (a user's /clock
+listener added 2.0 s to the end of each run, measured).
 """
 
 from __future__ import annotations
 
+from geometry_msgs.msg import WrenchStamped
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
@@ -16,7 +17,7 @@ from ship_graph.lifecycle import spin_until
 from ship_recorder.recorder_node import PARAMETER_EVENTS, RecorderNode, _publishers_matched
 
 
-def test_only_the_runs_own_nodes_hold_the_recorders_shut_down(ros_context, tmp_path):
+def test_only_publishers_of_the_runs_topics_hold_the_recorders_shut_down(ros_context, tmp_path):
     import rclpy
 
     recorder = RecorderNode(
@@ -32,9 +33,13 @@ def test_only_the_runs_own_nodes_hold_the_recorders_shut_down(ros_context, tmp_p
         assert not _publishers_matched(recorder)
         stranger = rclpy.create_node("listener", context=ros_context)  # publishes /parameter_events
         assert spin_until(executor, lambda: events.get_publisher_count() == 2, 10.0)
-        assert not _publishers_matched(recorder)  # not a node of the run: not waited for
-        # a client of the run (the recorder's default clients: controller, disturbance)
+        assert not _publishers_matched(recorder)  # not a topic of the run: not waited for
+        # a controller's wrench, as a stranger writes it (ROS's default QoS)
         client = rclpy.create_node("controller", namespace=recorder.get_namespace(), context=ros_context)
+        client.create_publisher(WrenchStamped, "control/wrench", 10)
+        assert spin_until(
+            executor, lambda: recorder.record("control/wrench", "geometry_msgs/msg/WrenchStamped"), 10.0
+        )
         assert spin_until(executor, lambda: _publishers_matched(recorder), 10.0)
         client.destroy_node()
         assert spin_until(executor, lambda: not _publishers_matched(recorder), 10.0)

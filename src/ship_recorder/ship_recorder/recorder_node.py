@@ -33,6 +33,7 @@ import math
 import signal
 import sqlite3
 import time
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -246,7 +247,6 @@ class RecorderNode(Node):
         live_host = d("live_host", "127.0.0.1", "the live view's address (127.0.0.1: this machine only)")
         if not output:
             raise ValueError("parameter 'output_dir': must name the bag folder to write")
-        self.run_nodes = ("plant", *clients)  # whose publishers the shutdown waits for (finish)
         unknown = set(clients) - set(PUBLISHED_BY) - {"plant"}
         if unknown:
             raise ValueError(f"parameter 'clients': unknown node(s) {sorted(unknown)}")
@@ -612,18 +612,20 @@ def finish(node: RecorderNode, executor=None, publishers_gone_s: float = PUBLISH
 
 
 def _publishers_matched(node: RecorderNode) -> bool:
-    """A node of the run (the plant or a client) still publishes a recorded topic.
+    """A recorded topic of the run still has a publisher, other than the recorder itself,
+    matched with the recorder's reader.
 
-    Asked of the graph by node, not by the count of matched writers: every ROS node
-    publishes /parameter_events, so counted, the recorder's own writer there, and any other
-    node on the domain (a user's listener, a viewer), kept the recorder waiting the whole
-    publishers_gone_s, 2 s, at the end of every run before it closed the bag."""
-    run_nodes = {(node.get_namespace(), name) for name in node.run_nodes}
+    /parameter_events is not waited for: every ROS node publishes it, so the recorder's own
+    writer there, and any other node on the domain (a user's listener, a viewer), kept the
+    recorder waiting the whole publishers_gone_s, 2 s, at the end of every run before it
+    closed the bag.  (Asked of the graph by node name instead, the departed nodes stayed
+    listed 0.1-0.4 s after they exited.)"""
+    own = Counter(p.topic_name for p in node.publishers)
     return any(
-        (info.node_namespace, info.node_name) in run_nodes
+        t.subscription is not None
+        and t.name != PARAMETER_EVENTS
+        and t.subscription.get_publisher_count() > own[t.name]
         for t in node.topics.values()
-        if t.subscription is not None
-        for info in node.get_publishers_info_by_topic(t.name)
     )
 
 
