@@ -56,15 +56,15 @@ def test_recorder_killed_mid_run_is_reported_and_its_bag_recovered(tmp_path):
     killed_at = []
 
     def kill_later(processes, domain_id):
-        def kill(_node, _executor) -> None:  # when the run's /clock passes 10 s of simulated time
+        def kill(_node, _executor) -> None:  # when the run's /clock passes 20 s of simulated time
             processes["recorder"].popen.kill()
-            killed_at.append(10)
+            killed_at.append(20)
 
-        when_clock_passes(domain_id, 10, kill, timeout=120.0)
+        when_clock_passes(domain_id, 20, kill, timeout=120.0)
 
     out = tmp_path / "run"
     result = run(load_scenario("paper_uncertain_compensated"), out, duration=30.0, on_started=kill_later)
-    assert killed_at, "the run's /clock never passed 10 s"
+    assert killed_at, "the run's /clock never passed 20 s"
     assert not result.ok and "recorder" in result.failures, result.failures
     assert "SIGKILL" in result.failures["recorder"] or "-9" in result.failures["recorder"]
     assert result.recovered is not None and "recovered" in result.recovered
@@ -75,12 +75,14 @@ def test_recorder_killed_mid_run_is_reported_and_its_bag_recovered(tmp_path):
     frame_stamps = {t: stamps.pop(t) for t in frame_topics("/ship")}  # the recorder's own (test_frames_bag)
     assert frame_stamps["/tf"] == stamps["/ship/odom"]
     assert set(stamps) == RUN_TOPICS, sorted(stamps)  # every topic of the run
-    last = {t: max(v) / NS for t, v in stamps.items()}  # on failure: which topic lagged
+    # What was on disk is whole: each topic from step 0 to its last, without a hole.  How far
+    # that goes depends on how far the recorder lagged and on its open chunk (up to 1 s of wall
+    # time, 3-10 s simulated here): at least the first 5 s.
+    assert len(stamps["/ship/odom"]) >= 501, len(stamps["/ship/odom"])
     for topic, times in stamps.items():
-        if topic == "/diagnostics":  # once per simulated second
-            assert {k * NS for k in range(9)} <= set(times), topic
-        else:  # every step of the first 8 s: 0, 0.01, ... 8.00 s
-            assert {k * NS // 100 for k in range(801)} <= set(times), (topic, last)
+        period = NS if topic == "/diagnostics" else NS // 100  # /diagnostics: once a simulated second
+        steps = sorted(set(times))  # (the plant's and the controller's /diagnostics share stamps)
+        assert steps == [k * period for k in range(len(steps))], topic
     assert max(max(t) for t in stamps.values()) < 30 * NS  # it did not run to the end
 
 
@@ -173,3 +175,57 @@ def test_sqlite3_bag_of_a_killed_recorder_keeps_what_was_committed(ros_context, 
     with AnyReader([bag]) as reader:
         odom = [t for c, t, _ in reader.messages() if c.topic == "/ship/odom"]
     assert odom == [k * NS // 100 for k in range(300)]
+
+
+def test_messages_a_publisher_let_go_before_the_recorder_got_them_are_counted_in_the_bag(
+    ros_context, start_node, tmp_path
+):
+    # A stranger's controller with ROS's default QoS (keep-last 10) outruns a recorder that gets
+    # no CPU (stopped here; under load it is slow): the writer lets the oldest go before they are
+    # delivered.  DDS tells the reader; the recorder logs it and writes the count into the bag.
+    import json
+    import os
+    import signal
+
+    import yaml
+    from geometry_msgs.msg import WrenchStamped
+
+    from ship_graph.topics import LOST_MESSAGES_KEY
+
+    bag = tmp_path / "bag"
+    recorder = start_node(
+        "recorder", {"output_dir": str(bag), "clients": ["controller"], "startup_timeout": 0.5}
+    )
+    node = rclpy.create_node("controller", namespace="/ship", context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    sent = 3000
+    try:
+        pub = node.create_publisher(WrenchStamped, "control/wrench", 10)
+        assert spin_until(executor, lambda: pub.get_subscription_count() > 0, 30.0), recorder.last_lines()
+        msg = WrenchStamped()
+        msg.header.frame_id = "base_link_frd"
+        spin_until(executor, lambda: False, 1.0)  # the recorder's end of the match, too
+        os.kill(recorder.popen.pid, signal.SIGSTOP)
+        try:
+            for k in range(sent):
+                msg.header.stamp = ns_to_stamp(k * NS // 100)
+                msg.wrench.force.x = float(k)
+                pub.publish(msg)
+        finally:
+            os.kill(recorder.popen.pid, signal.SIGCONT)
+        # the reader learns which it will never get from the writer's next heartbeat (Fast DDS's
+        # default period: 3 s; a writer that leaves before it leaves that news untold)
+        spin_until(executor, lambda: False, 4.0)
+    finally:
+        executor.shutdown(timeout_sec=1.0)
+        node.destroy_node()
+    assert recorder.stop() == 0, recorder.last_lines(30)
+    custom = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]["custom_data"]
+    lost = json.loads((custom or {}).get(LOST_MESSAGES_KEY, "{}")).get("/ship/control/wrench", 0)
+    written = len(_bag_stamps(bag)["/ship/control/wrench"])
+    # DDS tells of a loss as the writer's heartbeats reveal it: at most all that are missing
+    assert 0 < lost <= sent - written and written >= 10, (written, lost, recorder.log_path.read_text())
+    log = recorder.log_path.read_text()
+    assert "/ship/control/wrench" in log and "lost before they reached the recorder" in log, log
+    assert f"lost before they reached it (gaps in the bag): /ship/control/wrench {lost}" in log, log

@@ -12,6 +12,7 @@
   <exec_depend>ship_plant</exec_depend>
   <exec_depend>ship_controller</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>  <!-- also brings contourpy, which has no key of its own -->
   <exec_depend>python3-rosbags-pip</exec_depend>  <!-- rosbags: reads the bags -->
 

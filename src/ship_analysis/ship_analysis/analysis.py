@@ -81,6 +81,8 @@ class RunData:
     wrenches: dict[str, Series] = field(default_factory=dict)  # topic suffix -> (n, 6)
     counts: dict[str, int] = field(default_factory=dict)  # topic -> messages in the bag
     skipped: dict[str, dict[str, int]] = field(default_factory=dict)  # topic -> reason -> messages
+    # topic -> messages DDS reported lost before they reached the recorder: gaps in the bag
+    lost: dict[str, int] = field(default_factory=dict)
     # the controller's path group from its /diagnostics: curve, speed, direction, speed_constraint
     path: dict | None = None
 
@@ -265,8 +267,24 @@ def read_bag(bag: Path, name: str | None = None, max_abs_wrench: float = MAX_ABS
         wrenches={k: series(*tv) for k, tv in wrench.items()},
         counts=counts,
         skipped={topic: dict(sorted(c.items())) for topic, c in sorted(skipped.items())},
+        lost=_lost_in_recording(Path(bag)),
         path=path,
     )
+
+
+def _lost_in_recording(bag: Path) -> dict[str, int]:
+    """The recorder's count of messages that never reached it (metadata.yaml's custom_data)."""
+    import yaml
+
+    from ship_graph.topics import LOST_MESSAGES_KEY  # with rclpy's QoS: imported when reading a bag
+
+    try:
+        info = yaml.safe_load((bag / "metadata.yaml").read_text(encoding="utf-8"))
+        custom = info["rosbag2_bagfile_information"].get("custom_data") or {}
+        counts = json.loads(custom.get(LOST_MESSAGES_KEY, "{}"))
+        return {str(topic): int(n) for topic, n in counts.items()}
+    except (OSError, yaml.YAMLError, KeyError, TypeError, AttributeError, ValueError):
+        return {}  # no metadata.yaml, or none of ours: nothing said lost
 
 
 CONTROLLER_HARDWARE_ID = "ship_controller"  # ship_controller.controller_node.DIAGNOSTICS_HARDWARE_ID
@@ -307,6 +325,7 @@ def metrics(run: RunData) -> dict:
         "duration_s": float(run.odom.t[-1] - run.odom.t[0]),
         "messages": run.counts,
         "skipped": run.skipped,  # topic -> reason -> messages not used (not what the plant applied)
+        "lost_in_recording": run.lost,  # topic -> messages that never reached the recorder
     }
     if run.constraint_errors is not None:
         t, v = run.constraint_errors.t, run.constraint_errors.values

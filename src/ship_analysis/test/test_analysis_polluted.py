@@ -297,3 +297,22 @@ def test_a_bag_of_the_older_topics_reads_as_before(tmp_path):
     np.testing.assert_array_equal(run.wrenches["control/constraint_wrench"].values, np.ones((STEPS, 6)))
     np.testing.assert_array_equal(run.wrenches["disturbance/wind_wrench"].values, np.full((STEPS, 6), 4.0))
     assert run.constraint_labels == ["roll", "roll_rate"] and len(run.constraint_errors.t) == STEPS
+
+
+def test_a_bag_with_gaps_says_how_many_messages_never_reached_the_recorder(tmp_path, bags):
+    # the recorder writes DDS's count of messages lost before they reached it into metadata.yaml
+    # (custom_data, ship_graph.topics.LOST_MESSAGES_KEY); the analysis carries it into the metrics
+    gap = range(134, 151)  # 17 control wrenches that never reached the recorder
+    with Writer(tmp_path / "bag", version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        connections = {
+            topic: writer.add_connection(topic, kind, typestore=TS) for topic, kind in TYPES.items()
+        }
+        for k in range(STEPS):
+            for topic, raw in good(k).items():
+                if not (topic == CONTROL and k in gap):
+                    writer.write(connections[topic], k * DT_NS, raw)
+        writer.set_custom_data("ship_sim.lost_messages", json.dumps({CONTROL: len(gap)}))
+    run = read_bag(tmp_path / "bag")
+    assert run.lost == {CONTROL: 17}
+    assert metrics(run)["lost_in_recording"] == {CONTROL: 17}
+    assert read_bag(bags[0]).lost == {}  # a bag without the key: none lost

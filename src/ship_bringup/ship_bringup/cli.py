@@ -447,6 +447,13 @@ def _analyze(bag: Path, out: Path) -> int:
             f"ship-sim analyze: cannot write the metrics and figures into {out}: {_why(exc)}", file=sys.stderr
         )
         return 1
+    if run.lost:
+        gaps = ", ".join(f"{n} on {topic}" for topic, n in sorted(run.lost.items()))
+        print(
+            f"ship-sim analyze: warning: the bag has gaps, messages that never reached the recorder "
+            f"({gaps}): the metrics and figures are computed without them",
+            file=sys.stderr,
+        )
     summary = metrics(run)
     for key, value in summary.items():
         if key.endswith("_error"):

@@ -20,6 +20,9 @@ FILTERED_ODOM_TOPIC = "odometry/filtered"
 STATE_TOPICS = (ODOM_TOPIC, FILTERED_ODOM_TOPIC)  # what a controller may read (its state_topic)
 ESTIMATE_WORLD_FRAME_ID = "odom"  # x east, y north, z up
 ESTIMATE_BODY_FRAME_ID = "base_link"  # x forward, y left, z up
+# A bag's metadata.yaml custom_data key: JSON {topic: messages DDS reported lost before they
+# reached the recorder} (written by the recorder, read by the analysis); absent: none lost.
+LOST_MESSAGES_KEY = "ship_sim.lost_messages"
 
 # QoS contract of the graph (docs/graph.md, "QoS contract").  All reliable.
 #

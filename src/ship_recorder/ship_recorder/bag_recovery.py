@@ -71,10 +71,12 @@ def bag_metadata(
     counts: list[int],
     start_ns: int,
     end_ns: int,
+    custom_data: dict[str, str] | None = None,
 ) -> dict:
     """metadata.yaml as rosbag2 Jazzy (version 9) writes it.
 
-    topics: dicts with name, type, offered_qos_profiles (list of Qos), type_description_hash.
+    topics: dicts with name, type, offered_qos_profiles (list of Qos), type_description_hash;
+    custom_data: rosbag2's free key-value strings (None: none).
     """
     total = sum(counts)
     start = start_ns if total else 0
@@ -111,7 +113,7 @@ def bag_metadata(
                 }
                 for f in files
             ],
-            "custom_data": None,
+            "custom_data": custom_data or None,
             "ros_distro": ROS_DISTRO,
         }
     }
@@ -176,6 +178,7 @@ class ChunkedMcapBag:
         self.schemas: dict[str, int] = {}
         self.start_ns, self.end_ns = 2**63 - 1, 0
         self.chunks_written = 0
+        self.custom_data: dict[str, str] = {}  # metadata.yaml's custom_data, written at close
         self.flush_seconds = 0.0  # wall time spent handing chunks to the OS (and fsync)
         self.failed: BaseException | None = None
         self._open_chunk: tuple[float, int, int] | None = None  # (wall opened, first stamp, bytes)
@@ -260,6 +263,7 @@ class ChunkedMcapBag:
             [t.count for t in self.topics],
             self.start_ns,
             self.end_ns,
+            self.custom_data,
         )
 
     def close(self) -> None:

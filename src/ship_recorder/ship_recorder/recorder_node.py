@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import heapq
 import importlib
+import json
 import math
 import signal
 import sqlite3
@@ -49,7 +50,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from ship_graph.lifecycle import SHUTDOWN, SPIN_POLL_S, run_node
 from ship_graph.parameters import declare
-from ship_graph.topics import DEFAULT_NAMESPACE, sole_publisher
+from ship_graph.topics import DEFAULT_NAMESPACE, LOST_MESSAGES_KEY, sole_publisher
 
 from .bag_recovery import BagError, ChunkedMcapBag
 from .frames import BagFrames
@@ -139,6 +140,7 @@ class _Sqlite3Bag:
         self.commit_period_s = commit_period_s
         self.last_commit = time.monotonic()
         self.failed: BaseException | None = None
+        self.custom_data: dict[str, str] = {}  # metadata.yaml's custom_data, written at close
 
     def add_connection(self, topic: str, msgtype: str, offered_qos_profiles=()):
         return self.writer.add_connection(
@@ -170,6 +172,8 @@ class _Sqlite3Bag:
         if self.failed is not None:
             self.writer.abort()
             return
+        for key, value in self.custom_data.items():
+            self.writer.set_custom_data(key, value)
         self._guard(self.writer.close)
 
 
@@ -278,6 +282,7 @@ class RecorderNode(Node):
         self.topics: dict[str, _Topic] = {}
         self.rejected: dict[tuple[str, str], int] = {}  # (topic, reason) -> messages not written as sent
         self._last_log: dict[tuple[str, str], float] = {}
+        self.lost: dict[str, int] = {}  # topic -> messages DDS reported lost to the recorder (_on_lost)
         self.latest_stamp_ns = 0
         published_by = {node: dict(topics) for node, topics in PUBLISHED_BY.items()}
         inputs = {client: [topic] for client, topic in INPUT_TOPICS.items()}
@@ -348,10 +353,28 @@ class RecorderNode(Node):
             self.default_callback_group,
             qos,
             True,
-            SubscriptionEventCallbacks(),
+            SubscriptionEventCallbacks(message_lost=lambda info: self._on_lost(name, info)),
         )
+        for handler in reader.event_handlers:  # the events are the executor's, as for any subscription
+            self.add_waitable(handler)
         self._readers.append(reader)
         return reader
+
+    def _on_lost(self, name: str, info) -> None:
+        """DDS reports messages of name that never reached this reader: a keep-last publisher
+        let them go from its history before they were delivered (ROS's default depth, 10,
+        under load: 17 wrenches of a stranger's controller in 1 run of 20, measured).  The
+        bag keeps the count (metadata.yaml custom_data LOST_MESSAGES_KEY), the analysis says
+        so; the run goes on."""
+        self.lost[name] = info.total_count
+        self.bag.custom_data[LOST_MESSAGES_KEY] = json.dumps(dict(sorted(self.lost.items())))
+        now = time.monotonic()
+        if now - self._last_log.get((name, "lost"), -math.inf) >= LOG_PERIOD_S:
+            self._last_log[(name, "lost")] = now
+            self.get_logger().warning(
+                f"{name}: {info.total_count} message(s) lost before they reached the recorder: "
+                "the bag has a gap there (a keep-last publisher of small depth under load?)"
+            )
 
     def add_extra_topic(self, topic: str, msgtype: str, offered_qos_profiles=()) -> _Topic:
         """A connection for messages the recorder writes itself (frames, markers: ship_recorder.frames).
@@ -567,6 +590,8 @@ class RecorderNode(Node):
     def destroy_node(self) -> None:
         self.close_bag()
         for reader in self._readers:
+            for handler in reader.event_handlers:
+                self.remove_waitable(handler)
             reader.destroy()
         self._readers.clear()
         total = sum(t.written for t in self.topics.values())
@@ -578,6 +603,9 @@ class RecorderNode(Node):
             print(f"recorder: {state} {self.path}: {total} messages ({per_topic})", flush=True)
             if rejected:
                 print(f"recorder: not written as sent: {rejected}", flush=True)
+            if self.lost:
+                lost = ", ".join(f"{topic} {n}" for topic, n in sorted(self.lost.items()))
+                print(f"recorder: lost before they reached it (gaps in the bag): {lost}", flush=True)
         super().destroy_node()
 
 
