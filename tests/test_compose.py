@@ -74,7 +74,13 @@ def test_composed_graph_looks_the_same_and_records_the_same_bag(tmp_path):
     results = {}
     for name, compose in (("processes", False), ("composed", "all"), ("lockstep", True)):
         results[name] = run(
-            SCENARIO, tmp_path / name, duration=10.0, compose=compose, on_started=_graph_probe(graphs[name])
+            # 30 s simulated: 3-10 s of wall time for the probe to see the graph settled (at 10 s, under
+            # load, the run could end within a second of the probe's start)
+            SCENARIO,
+            tmp_path / name,
+            duration=30.0,
+            compose=compose,
+            on_started=_graph_probe(graphs[name]),
         )
         assert results[name].ok, results[name].failures
     for name in ("composed", "lockstep"):
@@ -95,7 +101,7 @@ def test_composed_graph_looks_the_same_and_records_the_same_bag(tmp_path):
     # when a node's first report reached the recorder), not simulation output, as in
     # test_faults and test_forkserver: under load (6 on 2 cores) it once differed at 1 s
     reference = [m for m in _messages(tmp_path / "processes" / "bag") if m[0] != "/diagnostics"]
-    assert sum(1 for topic, _, _ in reference if topic == "/ship/odom") == 1001
+    assert sum(1 for topic, _, _ in reference if topic == "/ship/odom") == 3001
     for name in ("composed", "lockstep"):
         composed = graphs[name]
         assert processes and composed, (name, graphs)

@@ -15,12 +15,13 @@ from rclpy.executors import SingleThreadedExecutor
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import Reader
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64MultiArray
 
 from ship_bringup.runner import run
 from ship_bringup.scenario import load_scenario
 from ship_graph.lifecycle import spin_until
 from ship_graph.messages import ns_to_stamp
-from ship_graph.topics import WRITER_QOS
+from ship_graph.topics import ACCEPTED_WRENCHES_TOPIC, WRITER_QOS
 from ship_recorder.bag_recovery import recover_bag
 from ship_recorder.frames import frame_topics
 from ship_recorder.recorder_node import EXIT_BAG_ERROR
@@ -80,7 +81,8 @@ def test_recorder_killed_mid_run_is_reported_and_its_bag_recovered(tmp_path):
     # time, 3-10 s simulated here): at least the first 5 s.
     assert len(stamps["/ship/odom"]) >= 501, len(stamps["/ship/odom"])
     for topic, times in stamps.items():
-        period = NS if topic == "/diagnostics" else NS // 100  # /diagnostics: once a simulated second
+        # /diagnostics and the plant's accepted wrenches: once a simulated second
+        period = NS if topic in ("/diagnostics", "/ship/plant/accepted_wrenches") else NS // 100
         steps = sorted(set(times))  # (the plant's and the controller's /diagnostics share stamps)
         assert steps == [k * period for k in range(len(steps))], topic
     assert max(max(t) for t in stamps.values()) < 30 * NS  # it did not run to the end
@@ -93,6 +95,7 @@ def _plant_stand_in(context):
         "odom": node.create_publisher(Odometry, "odom", WRITER_QOS),
         "clock": node.create_publisher(Clock, "/clock", WRITER_QOS),
         "diagnostics": node.create_publisher(DiagnosticArray, "/diagnostics", WRITER_QOS),
+        "accepted": node.create_publisher(Float64MultiArray, ACCEPTED_WRENCHES_TOPIC, WRITER_QOS),
     }
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)

@@ -17,12 +17,13 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProf
 from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64MultiArray
 
 from ship_bringup.runner import run
 from ship_bringup.scenario import load_scenario
 from ship_graph.lifecycle import spin_until
 from ship_graph.messages import make_wrench, ns_to_stamp
-from ship_graph.topics import ALL_READER_QOS, WRITER_QOS
+from ship_graph.topics import ACCEPTED_WRENCHES_TOPIC, ALL_READER_QOS, WRITER_QOS
 from ship_recorder.run_topics import PUBLISHED_BY, resolve
 
 NS = 1_000_000_000
@@ -40,6 +41,7 @@ class StandIn:
         self.odom = self.plant.create_publisher(Odometry, "odom", WRITER_QOS)
         self.clock = self.plant.create_publisher(Clock, "/clock", WRITER_QOS)
         self.diagnostics = self.plant.create_publisher(DiagnosticArray, "/diagnostics", WRITER_QOS)
+        self.accepted = self.plant.create_publisher(Float64MultiArray, ACCEPTED_WRENCHES_TOPIC, WRITER_QOS)
 
     def node(self, name):
         node = rclpy.create_node(name, namespace="/ship", context=self.context)

@@ -18,6 +18,7 @@ from rosbags.rosbag2 import Reader
 from ship_analysis.analysis import metrics, read_bag
 from ship_bringup.runner import run
 from ship_bringup.scenario import load_scenario
+from ship_graph.topics import ACCEPTED_WRENCHES_TOPIC
 from ship_recorder.run_topics import PUBLISHED_BY, resolve
 
 # the topics of the plant and its clients (a scenario without sensors and estimator)
@@ -25,7 +26,7 @@ LOCKSTEP_TOPICS = {
     resolve(t): msgtype
     for node in ("plant", "controller", "disturbance")
     for t, msgtype in PUBLISHED_BY[node].items()
-    if t != "/diagnostics"
+    if t not in ("/diagnostics", ACCEPTED_WRENCHES_TOPIC)  # those two: once a simulated second
 }
 
 
@@ -42,7 +43,11 @@ def test_short_scenario_end_to_end_records_every_step(tmp_path, storage):
         for topic, msgtype in LOCKSTEP_TOPICS.items():  # published equals recorded: one per step, 0 .. 2 s
             assert topics[topic] == (msgtype, 201), topic
         assert sum(1 for _ in reader.messages()) == sum(n for _, n in topics.values())
-    # the plant's /diagnostics at t = 0 and 1 s, and its final one at 2 s, sent once
+    # the plant's /diagnostics at t = 0 and 1 s, and its final one at 2 s, sent once; the wrenches
+    # it accepted at 1 s (steps 0 .. 0.99 s) and at its end (1 .. 1.99 s), one row per step and input
+    data = read_bag(bag)
+    assert [len(data.wrenches[w].t) for w in ("control/wrench", "disturbance/wrench")] == [200, 200]
+    assert topics[resolve(ACCEPTED_WRENCHES_TOPIC)][1] == 2
     with AnyReader([bag]) as reader:
         diagnostics = [
             reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages() if c.topic == "/diagnostics"
@@ -208,8 +213,10 @@ def test_sigterm_during_the_analysis_says_what_it_skipped(tmp_path):
     try:
         deadline = time.monotonic() + 90
         line = ""
-        while not line.startswith("ship-sim: real-time factor") and time.monotonic() < deadline:
-            line = process.stdout.readline()  # printed once the run ended, before the analysis
+        # "... N s wall" is printed once the run ended, before the analysis (the real-time factor
+        # after it only if the progress listener heard two /diagnostics: not always in 1 s)
+        while not line.rstrip().endswith(" s wall") and time.monotonic() < deadline:
+            line = process.stdout.readline()
             assert line or process.poll() is None, "ship-sim ended before its analysis"
         time.sleep(0.2)  # into the analysis (reading the bag, matplotlib: seconds)
         process.send_signal(signal.SIGTERM)

@@ -6,10 +6,14 @@ step (2^31 s), wrong frame ids, second answers to a step.  read_bag keeps
 
 - odometry that is finite, in the frames of the run (the most common frame_id and
   child_frame_id pair), once per stamp: these stamps are the steps;
-- wrenches that the plant would accept (ship_graph.messages.wrench_rejection: frame
-  id = the odometry's child_frame_id, finite, every component within max_abs_wrench),
-  stamped at a step, and per topic only the first of a step (the plant applies the
-  first valid wrench of a step; later ones are duplicates);
+- the control and disturbance wrenches the plant says it accepted, at a step
+  (plant/accepted_wrenches, ship_graph.topics.ACCEPTED_WRENCH_LABELS): a client's messages
+  cannot show which of two stamped alike the plant refused by its stamp.  In a bag without
+  that topic (older runs): wrenches that the plant would accept
+  (ship_graph.messages.wrench_rejection: frame id = the odometry's child_frame_id, finite,
+  every component within max_abs_wrench), stamped at a step, and per topic only the first
+  of a step (the plant applies the first valid wrench of a step; later ones are
+  duplicates).  Either way the clients' wrenches it would not take are counted in skipped;
 - constraint errors that are finite, stamped (data[0]) at a step, the first per step;
 - the analysis messages (control/analysis: Q^c, Q^u, the constraint errors; disturbance/
   analysis: wind, waves; one std_msgs/Float64MultiArray per node and step, labelled in
@@ -124,12 +128,16 @@ def read_bag(bag: Path, name: str | None = None, max_abs_wrench: float = MAX_ABS
     # The plant's own check.  It lives in ship_graph.messages, which imports rclpy (the
     # module only: no context, no DDS); imported here so that plotting needs no rclpy.
     from ship_graph.messages import wrench_rejection
+    from ship_graph.topics import ACCEPTED_INPUTS, ACCEPTED_WRENCH_LABELS, ACCEPTED_WRENCHES_TOPIC
+
+    accepted_suffix, accepted_labels = "/" + ACCEPTED_WRENCHES_TOPIC, list(ACCEPTED_WRENCH_LABELS)
 
     typestore = get_typestore(Stores.ROS2_JAZZY)
     odom: list[tuple[str, int, tuple[str, str], list[float]]] = []
     errors: list[tuple[str, float, list[str], np.ndarray]] = []
     analysis: list[tuple[str, float, list[str], np.ndarray]] = []
     wrench_msgs: list[tuple[str, object, np.ndarray]] = []
+    accepted: list[np.ndarray] = []  # the plant's rows of the wrenches it accepted, if it sent them
     counts: dict[str, int] = {}
     skipped: dict[str, Counter] = {}
     path: dict | None = None
@@ -143,7 +151,7 @@ def read_bag(bag: Path, name: str | None = None, max_abs_wrench: float = MAX_ABS
         wanted = [
             c
             for c in reader.connections
-            if c.topic.endswith(("/odom", "wrench", "constraint_errors", ANALYSIS_SUFFIX))
+            if c.topic.endswith(("/odom", "wrench", "constraint_errors", ANALYSIS_SUFFIX, accepted_suffix))
             or c.topic == "/diagnostics"
         ]
         # rosbags reads EVERY message for connections=[]: a bag with none of these topics reads none
@@ -153,6 +161,17 @@ def read_bag(bag: Path, name: str | None = None, max_abs_wrench: float = MAX_ABS
             if topic == "/diagnostics":
                 if path is None:
                     path = _path_of_diagnostics(msg)
+                continue
+            if topic.endswith(accepted_suffix):
+                width = len(accepted_labels)
+                if (
+                    msg.layout.dim
+                    and msg.layout.dim[0].label.split(",") == accepted_labels
+                    and len(msg.data) == msg.layout.dim[0].size * width
+                ):
+                    accepted.append(np.asarray(msg.data, dtype=float).reshape(-1, width))
+                else:
+                    skip(topic, "malformed")
                 continue
             if topic.endswith("/odom"):
                 p, q = msg.pose.pose.position, msg.pose.pose.orientation
@@ -209,6 +228,13 @@ def read_bag(bag: Path, name: str | None = None, max_abs_wrench: float = MAX_ABS
             times, rows = wrench.setdefault(topic.split("/", 2)[-1], ([], []))  # e.g. control/wrench
             times.append(stamp / NS_PER_S)
             rows.append(values)
+
+    if accepted:  # what the plant says it applied replaces the first valid wrench of each step
+        rows = np.concatenate(accepted)
+        for index, name in enumerate(ACCEPTED_INPUTS):
+            mine = rows[(rows[:, 1] == index) & np.isin(np.round(rows[:, 0] * NS_PER_S), list(steps))]
+            if len(mine):
+                wrench[f"{name}/wrench"] = (list(mine[:, 0]), list(mine[:, 2:]))
 
     err_t, err_v, labels = [], [], []
     for topic, stamp_s, these_labels, values in errors:

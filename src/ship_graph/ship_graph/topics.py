@@ -20,6 +20,14 @@ FILTERED_ODOM_TOPIC = "odometry/filtered"
 STATE_TOPICS = (ODOM_TOPIC, FILTERED_ODOM_TOPIC)  # what a controller may read (its state_topic)
 ESTIMATE_WORLD_FRAME_ID = "odom"  # x east, y north, z up
 ESTIMATE_BODY_FRAME_ID = "base_link"  # x forward, y left, z up
+# The wrenches the plant accepted in lockstep (the first valid one of each step and input), a
+# std_msgs/Float64MultiArray once a diagnostics period and at the end: one row per wrench,
+# ACCEPTED_WRENCH_LABELS (input: the index in ACCEPTED_INPUTS), layout.dim[0] labelled with
+# them (rows), dim[1] the columns.  What the analysis takes as applied: the clients' own
+# messages cannot show which one the plant refused by its stamp.
+ACCEPTED_WRENCHES_TOPIC = "plant/accepted_wrenches"
+ACCEPTED_INPUTS = ("control", "disturbance")
+ACCEPTED_WRENCH_LABELS = ("stamp_s", "input", "fx", "fy", "fz", "mx", "my", "mz")
 # A bag's metadata.yaml custom_data key: JSON {topic: messages DDS reported lost before they
 # reached the recorder} (written by the recorder, read by the analysis); absent: none lost.
 LOST_MESSAGES_KEY = "ship_sim.lost_messages"

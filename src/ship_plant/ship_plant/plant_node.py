@@ -33,13 +33,16 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64
+from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 
 from ship_graph.cdr import OdometryEncoder, encode_clock, parse_wrench_stamped
 from ship_graph.lifecycle import PLANT_EXIT_REASONS, SHUTDOWN, SHUTDOWN_SIGNAL, run_node, spin_until
 from ship_graph.messages import NS_PER_S, make_wrench, ns_to_stamp, wrench_values_rejection
 from ship_graph.parameters import declare
 from ship_graph.topics import (
+    ACCEPTED_INPUTS,
+    ACCEPTED_WRENCH_LABELS,
+    ACCEPTED_WRENCHES_TOPIC,
     ALL_READER_QOS,
     BODY_FRAME_ID,
     CONTROL_WRENCH_TOPIC,
@@ -210,6 +213,8 @@ class PlantNode(Node):
         self._foreign_topic = ""  # the first of _own_topics another node was seen publishing
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", WRITER_QOS)
         self.diag_every = max(1, round(p["diagnostics_period"] * NS_PER_S / self.dt_ns))
+        self.accepted_pub = self.create_publisher(Float64MultiArray, ACCEPTED_WRENCHES_TOPIC, WRITER_QOS)
+        self._accepted: list[tuple[float, ...]] = []  # lockstep: rows not yet published (publish_accepted)
         template = Odometry()
         template.header.frame_id = self.world_frame_id
         template.child_frame_id = self.body_frame_id
@@ -399,6 +404,8 @@ class PlantNode(Node):
         channel.stamp_ns = stamp_ns
         channel.received_wall = time.monotonic()
         channel.accepted += 1
+        if self.mode == "lockstep":
+            self._accepted.append((stamp_ns / NS_PER_S, ACCEPTED_INPUTS.index(channel.name), *values))
 
     def _add_actuators(self, actuators: ActuatorSet, required: bool) -> None:
         """One command input per actuator channel; publishers of what the actuators deliver."""
@@ -537,6 +544,23 @@ class PlantNode(Node):
             self.clock_pub.publish(encode_clock(t_ns))
         if self.step % self.diag_every == 0 and not self.finished():  # the last one: final_diagnostics
             self.publish_diagnostics()
+            self.publish_accepted()
+
+    def publish_accepted(self) -> None:
+        """The wrenches accepted since the last call, a row each (ship_graph.topics
+        ACCEPTED_WRENCH_LABELS), in one message: a publish per diagnostics period, not per step."""
+        if not self._accepted:
+            return
+        # by stamp, then input: a step's control and disturbance arrive in either order
+        rows, self._accepted = sorted(self._accepted, key=lambda row: row[:2]), []
+        labels, columns = ",".join(ACCEPTED_WRENCH_LABELS), len(ACCEPTED_WRENCH_LABELS)
+        msg = Float64MultiArray()
+        msg.layout.dim = [
+            MultiArrayDimension(label=labels, size=len(rows), stride=len(rows) * columns),
+            MultiArrayDimension(label="column", size=columns, stride=columns),
+        ]
+        msg.data = [value for row in rows for value in row]
+        self.accepted_pub.publish(msg)
 
     def publish_diagnostics(self, final: tuple[int, str] | None = None) -> None:
         """The counts so far; final = (exit code, why) for the one message at the end of a run."""
@@ -896,6 +920,7 @@ def run_simulation(node: PlantNode, executor) -> int:
         code, why = ended.code, str(ended)
     if code == 0 and SHUTDOWN.is_set() and not node.finished() and node.duration_ns > 0:
         code, why = 5, f"interrupted by {SHUTDOWN_SIGNAL.get('name', 'a signal')} before its duration"
+    node.publish_accepted()
     node.publish_diagnostics(final=(code, why))
     t, duration = node.t_ns() / NS_PER_S, node.duration_ns / NS_PER_S
     if code:

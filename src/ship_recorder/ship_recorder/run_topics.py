@@ -10,6 +10,8 @@ PUBLISHED_BY = {
         "odom": "nav_msgs/msg/Odometry",
         "/clock": "rosgraph_msgs/msg/Clock",
         "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
+        # the wrenches it accepted, once a simulated second (ship_graph.topics.ACCEPTED_WRENCHES_TOPIC)
+        "plant/accepted_wrenches": "std_msgs/msg/Float64MultiArray",
     },
     "controller": {
         "control/wrench": "geometry_msgs/msg/WrenchStamped",
