@@ -231,3 +231,27 @@ def test_sigterm_during_the_analysis_says_what_it_skipped(tmp_path):
     )
     assert "Traceback" not in err
     assert (out / "bag" / "metadata.yaml").exists()  # the bag is whole
+
+
+def test_the_real_time_factor_comes_from_the_plants_last_diagnostics(domain_id):
+    # The progress listener may match the plant after step 0's /diagnostics: a run of a simulated
+    # second then left it only the last one, and no figure.  The plant's last one has its own
+    # wall time from step 0 to its end.
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+    from ship_bringup.runner import ProgressMonitor
+    from ship_graph.messages import ns_to_stamp
+
+    monitor = ProgressMonitor(domain_id, 1.0, show=False)
+    try:
+        status = DiagnosticStatus(name="/ship/plant: simulation", hardware_id="ship_plant")
+        last = DiagnosticArray(status=[status])
+        status.values = [
+            KeyValue(key="exit_code", value="0"),
+            KeyValue(key="stepping_wall_s", value="0.125000"),
+        ]
+        last.header.stamp = ns_to_stamp(1_000_000_000)
+        monitor._on_diagnostics(last)
+        assert monitor.final and monitor.rate() == 8.0
+    finally:
+        monitor.close()

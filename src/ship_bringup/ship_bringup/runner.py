@@ -726,6 +726,7 @@ class ProgressMonitor:
         self.final = False  # the plant's last /diagnostics (exit_code among its values) came
         self.last_wall = 0.0  # monotonic time the latest plant's /diagnostics arrived
         self.first: tuple[float, float] | None = None  # (wall, sim) at the first of them
+        self.stepping_wall_s: float | None = None  # the plant's own, in its last /diagnostics
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, qos)
         self.last_print = 0.0
@@ -735,13 +736,19 @@ class ProgressMonitor:
             return  # another node's diagnostics
         self.sim_time = max(self.sim_time, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
         self.final = self.final or any(v.key == "exit_code" for s in msg.status for v in s.values)
+        for value in (v for s in msg.status for v in s.values if v.key == "stepping_wall_s"):
+            self.stepping_wall_s = float(value.value)
         self.last_wall = time.monotonic()
         if self.first is None:
             self.first = (self.last_wall, self.sim_time)
 
     def rate(self) -> float | None:
-        """Simulated over wall time between the plant's first and latest /diagnostics (not start-up,
-        not shut-down)."""
+        """Simulated over wall time while the plant stepped: from its last /diagnostics (its wall
+        time from step 0 to its end), else between its first and latest /diagnostics heard (not
+        start-up, not shut-down).  The first, at step 0, may come before this listener matched
+        the plant: a run of a simulated second then had no figure."""
+        if self.stepping_wall_s is not None and self.stepping_wall_s > 1e-3:
+            return self.sim_time / self.stepping_wall_s
         if self.first is None or self.last_wall - self.first[0] < 1e-3:
             return None
         return (self.sim_time - self.first[1]) / (self.last_wall - self.first[0])

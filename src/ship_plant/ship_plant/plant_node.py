@@ -177,6 +177,7 @@ class PlantNode(Node):
         warm_up(self.model)  # the integrator's kernels, at start rather than at the first step
         self.x = make_state(p["initial_pose"], p["initial_velocity"])
         self.step = 0
+        self.stepping_since: float | None = None  # monotonic time of step 0's odometry
         self.awaited_ns = -1  # lockstep: the stamp the plant is waiting for, -1 when not waiting
         self.extra_commands_seen = False  # a second actuator command in a step, once
         self.last_command_wall = -math.inf  # monotonic time the latest actuator command arrived
@@ -539,6 +540,8 @@ class PlantNode(Node):
 
     def publish_state(self) -> None:
         t_ns = self.t_ns()
+        if self.stepping_since is None:
+            self.stepping_since = time.monotonic()
         self.odom_pub.publish(self.odom.encode(t_ns, self.x))
         if self.clock_pub is not None:
             self.clock_pub.publish(encode_clock(t_ns))
@@ -582,6 +585,8 @@ class PlantNode(Node):
         if final is not None:
             code, why = final
             counts |= {"exit_code": code, "result": why}
+            if self.stepping_since is not None:  # the run's real-time factor: simulated over this
+                counts |= {"stepping_wall_s": f"{time.monotonic() - self.stepping_since:.6f}"}
             status.level = DiagnosticStatus.OK if code == 0 else DiagnosticStatus.ERROR
             status.message = why if code else f"finished: {status.message}"
         status.values = [KeyValue(key=k, value=str(v)) for k, v in counts.items()]
