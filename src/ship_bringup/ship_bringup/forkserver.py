@@ -9,12 +9,14 @@ and the messages' type support ready (preload), loads its own kernels from their
 builds its node (docs/performance.md, "The graph's speed").
 
 The server is a process of its own, started clean (no rclpy context, no DDS participant,
-no thread: forking is safe).  Each node process is forked twice (server -> intermediate ->
-node) so that it becomes a child of the runner, which declared itself a child subreaper:
-the runner waits for it, reads its exit code and signals it as it would a process it
-started itself (`ForkedProcess` has the part of subprocess.Popen the runner uses).  In its
-own session, with its log file as stdout and stderr, the node then sets
-PR_SET_PDEATHSIG to SIGTERM, as the runner's other children do (processes._die_with_parent).
+no Python thread: forking is safe; numpy's and scipy's OpenBLAS start idle worker threads,
+which a fork leaves behind, as multiprocessing's fork does).  Each node process is forked
+twice (server -> intermediate -> node) so that it becomes a child of the runner, which
+declared itself a child subreaper: the runner waits for it, reads its exit code and
+signals it as it would a process it started itself (`ForkedProcess` has the part of
+subprocess.Popen the runner uses).  In its own session, with its log file as stdout and
+stderr, the node then sets PR_SET_PDEATHSIG to SIGTERM, as the runner's other children do
+(processes._die_with_parent).
 
   python -m ship_bringup.forkserver RUNNER_PID     (started by ForkServer)
 Requests on stdin, one JSON line each: {"name": ..., "module": ..., "args": [...], "log": path};
