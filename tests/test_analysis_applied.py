@@ -31,8 +31,8 @@ def test_the_wrenches_analysed_are_the_ones_the_plant_applied(tmp_path):
     assert result.ok, result.failures
     data = read_bag(tmp_path / "run" / "bag")
     control = data.wrenches["control/wrench"]
-    assert len(control.t) == 100  # every step answered: 0 .. 0.99 s
+    assert len(control.t) == 101  # every step answered, and the last odometry: 0 .. 1 s
     assert np.all(control.values[:, 0] == APPLIED_FORCE), np.unique(control.values[:, 0])
     assert np.abs(control.values).max() < EARLY_FORCE
     disturbance = data.wrenches["disturbance/wrench"]
-    assert len(disturbance.t) == 100 and np.abs(disturbance.values).max() > 0
+    assert len(disturbance.t) == 101 and np.abs(disturbance.values).max() > 0

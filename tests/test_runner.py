@@ -44,9 +44,10 @@ def test_short_scenario_end_to_end_records_every_step(tmp_path, storage):
             assert topics[topic] == (msgtype, 201), topic
         assert sum(1 for _ in reader.messages()) == sum(n for _, n in topics.values())
     # the plant's /diagnostics at t = 0 and 1 s, and its final one at 2 s, sent once; the wrenches
-    # it accepted at 1 s (steps 0 .. 0.99 s) and at its end (1 .. 1.99 s), one row per step and input
+    # it accepted at 1 s (steps 0 .. 0.99 s) and at its end (1 .. 1.99 s), one row per step and input;
+    # the analysis adds the clients' answers to the last odometry (2 s), as the engine records them
     data = read_bag(bag)
-    assert [len(data.wrenches[w].t) for w in ("control/wrench", "disturbance/wrench")] == [200, 200]
+    assert [len(data.wrenches[w].t) for w in ("control/wrench", "disturbance/wrench")] == [201, 201]
     assert topics[resolve(ACCEPTED_WRENCHES_TOPIC)][1] == 2
     with AnyReader([bag]) as reader:
         diagnostics = [

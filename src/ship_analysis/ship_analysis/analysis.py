@@ -231,10 +231,32 @@ def read_bag(bag: Path, name: str | None = None, max_abs_wrench: float = MAX_ABS
 
     if accepted:  # what the plant says it applied replaces the first valid wrench of each step
         rows = np.concatenate(accepted)
+        last_step = max(steps)
         for index, name in enumerate(ACCEPTED_INPUTS):
             mine = rows[(rows[:, 1] == index) & np.isin(np.round(rows[:, 0] * NS_PER_S), list(steps))]
-            if len(mine):
-                wrench[f"{name}/wrench"] = (list(mine[:, 0]), list(mine[:, 2:]))
+            if not len(mine):
+                continue
+            # After the plant's last accepted one: up to a diagnostics period more if it was killed
+            # (the first valid of each step, as before), and the answer to the last odometry, never
+            # applied but the control's last command, as the in-process engine records it: the
+            # last valid one stamped so (a wrench sent early for that step came before it).
+            times, values = wrench.get(f"{name}/wrench", ([], []))
+            after = [
+                (t, v) for t, v in zip(times, values, strict=True) if mine[-1, 0] < t < last_step / NS_PER_S
+            ]
+            final = [
+                v
+                for topic, msg, v in wrench_msgs
+                if topic.endswith(f"/{name}/wrench")
+                and _stamp_ns(msg.header) == last_step
+                and wrench_rejection(msg, v, body_frame_id, max_abs_wrench) is None
+            ]
+            if final and mine[-1, 0] < last_step / NS_PER_S:
+                after.append((last_step / NS_PER_S, final[-1]))
+            wrench[f"{name}/wrench"] = (
+                [*mine[:, 0], *(t for t, _ in after)],
+                [*mine[:, 2:], *(v for _, v in after)],
+            )
 
     err_t, err_v, labels = [], [], []
     for topic, stamp_s, these_labels, values in errors:
