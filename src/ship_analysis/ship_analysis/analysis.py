@@ -8,7 +8,9 @@ step (2^31 s), wrong frame ids, second answers to a step.  read_bag keeps
   child_frame_id pair), once per stamp: these stamps are the steps;
 - the control and disturbance wrenches the plant says it accepted, at a step
   (plant/accepted_wrenches, ship_graph.topics.ACCEPTED_WRENCH_LABELS): a client's messages
-  cannot show which of two stamped alike the plant refused by its stamp.  In a bag without
+  cannot show which of two stamped alike the plant refused by its stamp; after the last of
+  them, the answers to the last odometry (the last valid one) and, if the plant was killed,
+  the steps since its last message by the rule that follows.  In a bag without
   that topic (older runs): wrenches that the plant would accept
   (ship_graph.messages.wrench_rejection: frame id = the odometry's child_frame_id, finite,
   every component within max_abs_wrench), stamped at a step, and per topic only the first
