@@ -232,33 +232,14 @@ def read_bag(bag: Path, name: str | None = None, max_abs_wrench: float = MAX_ABS
             rows.append(values)
 
     if accepted:  # what the plant says it applied replaces the first valid wrench of each step
-        rows = np.concatenate(accepted)
         last_step = max(steps)
-        for index, name in enumerate(ACCEPTED_INPUTS):
-            mine = rows[(rows[:, 1] == index) & np.isin(np.round(rows[:, 0] * NS_PER_S), list(steps))]
-            if not len(mine):
-                continue
-            # After the plant's last accepted one: up to a diagnostics period more if it was killed
-            # (the first valid of each step, as before), and the answer to the last odometry, never
-            # applied but the control's last command, as the in-process engine records it: the
-            # last valid one stamped so (a wrench sent early for that step came before it).
-            times, values = wrench.get(f"{name}/wrench", ([], []))
-            after = [
-                (t, v) for t, v in zip(times, values, strict=True) if mine[-1, 0] < t < last_step / NS_PER_S
-            ]
-            final = [
-                v
-                for topic, msg, v in wrench_msgs
-                if topic.endswith(f"/{name}/wrench")
-                and _stamp_ns(msg.header) == last_step
-                and wrench_rejection(msg, v, body_frame_id, max_abs_wrench) is None
-            ]
-            if final and mine[-1, 0] < last_step / NS_PER_S:
-                after.append((last_step / NS_PER_S, final[-1]))
-            wrench[f"{name}/wrench"] = (
-                [*mine[:, 0], *(t for t, _ in after)],
-                [*mine[:, 2:], *(v for _, v in after)],
-            )
+        last_answers = [  # the clients' valid answers to the last odometry, in the order they came
+            (topic.split("/", 2)[-1], v)
+            for topic, msg, v in wrench_msgs
+            if _stamp_ns(msg.header) == last_step
+            and wrench_rejection(msg, v, body_frame_id, max_abs_wrench) is None
+        ]
+        _take_accepted(wrench, np.concatenate(accepted), steps, last_answers, ACCEPTED_INPUTS)
 
     err_t, err_v, labels = [], [], []
     for topic, stamp_s, these_labels, values in errors:
@@ -320,6 +301,27 @@ def read_bag(bag: Path, name: str | None = None, max_abs_wrench: float = MAX_ABS
         lost=_lost_in_recording(Path(bag)),
         path=path,
     )
+
+
+def _take_accepted(wrench: dict, rows: np.ndarray, steps: dict, last_answers: list, inputs) -> None:
+    """Replace wrench[f"{input}/wrench"] (the first valid client message of each step) by the rows
+    the plant accepted (ACCEPTED_WRENCH_LABELS: stamp_s, input index, six components).
+
+    After its last accepted row: up to a diagnostics period more if it was killed (the first
+    valid of each step, as before), and the answer to the last odometry, never applied but the
+    control's last command, as the in-process engine records it: the last valid one stamped so
+    (a wrench sent early for that step came before it)."""
+    last_s = max(steps) / NS_PER_S
+    for index, name in enumerate(inputs):
+        key = f"{name}/wrench"
+        mine = rows[(rows[:, 1] == index) & np.isin(np.round(rows[:, 0] * NS_PER_S), list(steps))]
+        if not len(mine):
+            continue
+        after = [(t, v) for t, v in zip(*wrench.get(key, ([], [])), strict=True) if mine[-1, 0] < t < last_s]
+        final = [v for topic, v in last_answers if topic == key]
+        if final and mine[-1, 0] < last_s:
+            after.append((last_s, final[-1]))
+        wrench[key] = ([*mine[:, 0], *(t for t, _ in after)], [*mine[:, 2:], *(v for _, v in after)])
 
 
 def _lost_in_recording(bag: Path) -> dict[str, int]:
