@@ -79,8 +79,10 @@ def node_overrides(
     overrides["plant"]["observers"] = int("recorder" in scenario.nodes)
     # Every client is a packaged node, which waits for its wrench writer's match itself: the
     # plant's settle before step 0 (graph_settle, for any other client: docs/graph.md) would
-    # be 0.2 s of nothing.  The runner keeps it for a program of yours (--node) or a --remote role.
-    if "graph_settle" not in scenario.parameters.get("plant", {}):
+    # be 0.2 s of nothing.  The runner keeps it for a program of yours (--node) or a --remote role,
+    # and it stays for the sensing chain: a sensed run over DDS once differed from the in-process
+    # engine's state for state without it (1 CI run in 4, passed when run again; not understood).
+    if "graph_settle" not in scenario.parameters.get("plant", {}) and "sensors" not in scenario.nodes:
         overrides["plant"]["graph_settle"] = 0.0
     _chain_overrides(scenario, overrides)
     return overrides
